@@ -1,0 +1,2 @@
+"""Section aerodynamics: buffeting loads, admittance, flutter derivatives, RFA, self-excited
+forces."""

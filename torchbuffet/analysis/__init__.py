@@ -1,0 +1,1 @@
+"""Frequency-domain buffeting, flutter analysis and response statistics."""

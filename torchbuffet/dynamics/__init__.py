@@ -1,0 +1,1 @@
+"""Batched modal time integration (Newmark) and the coupled streaming buffeting simulation."""

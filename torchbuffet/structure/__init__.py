@@ -1,0 +1,1 @@
+"""Structural models: 3-D frame FE, initial equilibrium, prestressed modes and modal reduction."""

@@ -1,0 +1,547 @@
+"""The modal model: the interface between the structure and the rest of the engine.
+
+A :class:`ModalModel` holds what the aerodynamic and dynamic stages need of a bridge: natural
+frequencies, damping ratios, generalised masses, and the mode shapes at the deck load points for
+the section DOFs (p, h, θ) of ``torchbuffet``'s convention (see the package docstring):
+
+* p = u_y [m] lateral, downwind;
+* h = u_z [m] vertical, up;
+* θ = θ_x [rad] rotation about +x (+θ lifts the downwind edge).
+
+Shapes are stored as ``shapes[i, c, n]``: load point ``i``, component ``c`` in (p, h, θ), mode
+``n``. Optionally the longitudinal component u_x and the nodal rotations (θ_y, θ_z) are kept: the
+consistent (Hermitian) aeroelastic element matrices need the rotations, which FE models provide.
+
+Modal matrices follow from the generalised masses m_n: M = diag(m_n), K = diag(m_n ω_n²) and
+C = diag(2 ζ_n ω_n m_n), with ω_n = 2π f_n. Mass-normalised shapes have m_n = 1.
+
+Files
+-----
+:meth:`ModalModel.save` writes ``<stem>.npz`` (arrays, loaded with ``allow_pickle=False``) and
+``<stem>.json`` (schema version, units, mode types, name and metadata). :meth:`ModalModel.to_csv` /
+:meth:`ModalModel.from_csv` exchange modes with other FE programs through two CSV files:
+
+``modes.csv`` — one row per mode::
+
+    mode, frequency_hz, damping_ratio, generalised_mass, type
+
+``shapes.csv`` — one row per (mode, load point)::
+
+    mode, point, x_m, y_m, z_m, u_y_m, u_z_m, theta_x_rad[, u_x_m][, theta_y_rad, theta_z_rad]
+
+``generalised_mass`` is Φᵀ M Φ in the FE program's units consistent with the shapes (1 for
+mass-normalised shapes); ``type`` is one of :data:`MODE_TYPES`. The optional columns may be
+omitted; ``theta_y_rad`` and ``theta_z_rad`` come together. ``tributary_m`` may be given as an
+extra column of ``shapes.csv`` (it must be the same for every mode); otherwise tributary lengths
+are computed from the x coordinates by :func:`tributary_lengths`.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .._checks import check_shape, finite_array
+from ..errors import ConfigurationError, DataFormatError, ShapeError, expected_given
+
+__all__ = [
+    "MODE_TYPES",
+    "THESIS_RAYLEIGH",
+    "ModalModel",
+    "rayleigh_damping_ratios",
+    "tributary_lengths",
+]
+
+#: Recognised mode classifications.
+MODE_TYPES = ("vertical", "lateral", "torsional", "coupled", "tower", "longitudinal", "unknown")
+
+#: Rayleigh coefficients of the thesis's APDL script, ALPHAD [1/s] (mass-proportional) and BETAD
+#: [s] (stiffness-proportional), kept as printed (ERRATA 6): ζ ≈ 2.0 % at 0.222 Hz and ≈ 6.5 % at
+#: 0.75 Hz.
+THESIS_RAYLEIGH = (0.001779, 0.02743)
+
+_SCHEMA = "torchbuffet.ModalModel/1"
+_COMPONENTS = ("p", "h", "theta")
+
+
+def tributary_lengths(x: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Tributary length of each load point along the deck.
+
+    Each interior point carries half of each adjacent interval and the end points half of their
+    single interval, as in the thesis's APDL script (Appendix 4), so the lengths sum to the deck
+    length ``x[-1] - x[0]``.
+
+    Parameters
+    ----------
+    x : array_like
+        [m] strictly increasing along-deck coordinates, shape (n_pts,), n_pts >= 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        [m] tributary lengths, shape (n_pts,).
+    """
+    x = finite_array("x [m] deck coordinates", x, ndim=1)
+    if x.size < 2 or np.any(np.diff(x) <= 0):
+        raise ConfigurationError(
+            expected_given("x [m] deck coordinates", "at least 2 strictly increasing values", x)
+        )
+    dx = np.diff(x)
+    out = np.empty_like(x)
+    out[0] = dx[0] / 2
+    out[-1] = dx[-1] / 2
+    out[1:-1] = (dx[:-1] + dx[1:]) / 2
+    return out
+
+
+def rayleigh_damping_ratios(frequencies: np.ndarray, alpha: float, beta: float) -> np.ndarray:
+    """Modal damping ratios of Rayleigh damping C = αM + βK.
+
+    ζ_n = α / (2 ω_n) + β ω_n / 2, with ω_n = 2π f_n.
+
+    Parameters
+    ----------
+    frequencies : array_like
+        [Hz] natural frequencies, shape (n_modes,).
+    alpha : float
+        [1/s] mass-proportional coefficient (ANSYS ALPHAD).
+    beta : float
+        [s] stiffness-proportional coefficient (ANSYS BETAD).
+    """
+    omega = 2 * np.pi * np.asarray(frequencies, dtype=float)
+    return alpha / (2 * omega) + beta * omega / 2
+
+
+def _frozen(a: np.ndarray | None) -> np.ndarray | None:
+    if a is None:
+        return None
+    a = np.array(a, dtype=float, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class ModalModel:
+    """Modes of a bridge at its deck load points.
+
+    Parameters
+    ----------
+    frequencies : array_like
+        [Hz] natural frequencies f_n, shape (n_modes,), all > 0.
+    damping_ratios : array_like
+        [-] structural modal damping ratios ζ_n, shape (n_modes,), all >= 0.
+    shapes : array_like
+        Mode shapes at the load points, shape (n_pts, 3, n_modes); components (p, h, θ) =
+        (u_y [m], u_z [m], θ_x [rad]) per unit modal coordinate.
+    coordinates : array_like
+        [m] global coordinates (x, y, z) of the load points, shape (n_pts, 3); x strictly
+        increasing (along the deck), z is the height above ground used by the wind model.
+    tributary_lengths : array_like, optional
+        [m] length of deck carried by each load point, shape (n_pts,). Default:
+        :func:`tributary_lengths` of the x coordinates.
+    generalised_masses : array_like, optional
+        Generalised masses m_n = φ_nᵀ M φ_n, shape (n_modes,). Default 1 (mass-normalised).
+    longitudinal : array_like, optional
+        [m] u_x at the load points, shape (n_pts, n_modes).
+    rotations : array_like, optional
+        [rad] nodal rotations (θ_y, θ_z) at the load points, shape (n_pts, 2, n_modes).
+    mode_types : sequence of str, optional
+        Classification of each mode, from :data:`MODE_TYPES`. Default ``"unknown"``.
+    name : str, optional
+        A label, e.g. ``"qingzhou-case1"``.
+    metadata : mapping, optional
+        JSON-serialisable provenance (source, calibration, units of generalised masses, ...).
+    """
+
+    frequencies: np.ndarray
+    damping_ratios: np.ndarray
+    shapes: np.ndarray
+    coordinates: np.ndarray
+    tributary_lengths: np.ndarray | None = None
+    generalised_masses: np.ndarray | None = None
+    longitudinal: np.ndarray | None = None
+    rotations: np.ndarray | None = None
+    mode_types: tuple[str, ...] | None = None
+    name: str = ""
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        f = finite_array("frequencies [Hz]", self.frequencies, ndim=1)
+        if f.size == 0 or np.any(f <= 0):
+            raise ConfigurationError(expected_given("frequencies [Hz]", "values > 0", f))
+        n_modes = f.size
+        zeta = finite_array("damping_ratios [-]", self.damping_ratios, ndim=1)
+        check_shape("damping_ratios [-]", zeta, (n_modes,))
+        if np.any(zeta < 0):
+            raise ConfigurationError(expected_given("damping_ratios [-]", "values >= 0", zeta))
+        phi = finite_array("shapes", self.shapes, ndim=3)
+        if phi.shape[1] != 3 or phi.shape[2] != n_modes:
+            raise ShapeError(
+                f"shapes: expected shape (n_pts, 3, {n_modes}) for components (p, h, theta), "
+                f"got {phi.shape}"
+            )
+        n_pts = phi.shape[0]
+        xyz = finite_array("coordinates [m]", self.coordinates, ndim=2)
+        check_shape("coordinates [m]", xyz, (n_pts, 3))
+        trib = (
+            tributary_lengths(xyz[:, 0])
+            if self.tributary_lengths is None
+            else finite_array("tributary_lengths [m]", self.tributary_lengths, ndim=1)
+        )
+        check_shape("tributary_lengths [m]", trib, (n_pts,))
+        if np.any(trib <= 0):
+            raise ConfigurationError(expected_given("tributary_lengths [m]", "values > 0", trib))
+        if n_pts > 1 and np.any(np.diff(xyz[:, 0]) <= 0):
+            raise ConfigurationError(
+                expected_given("coordinates[:, 0] (x [m])", "strictly increasing values", xyz[:, 0])
+            )
+        gm = (
+            np.ones(n_modes)
+            if self.generalised_masses is None
+            else finite_array("generalised_masses", self.generalised_masses, ndim=1)
+        )
+        check_shape("generalised_masses", gm, (n_modes,))
+        if np.any(gm <= 0):
+            raise ConfigurationError(expected_given("generalised_masses", "values > 0", gm))
+        if self.longitudinal is not None:
+            ux = finite_array("longitudinal [m]", self.longitudinal, ndim=2)
+            check_shape("longitudinal [m]", ux, (n_pts, n_modes))
+            set_(self, "longitudinal", _frozen(ux))
+        if self.rotations is not None:
+            rot = finite_array("rotations [rad]", self.rotations, ndim=3)
+            check_shape("rotations [rad] (theta_y, theta_z)", rot, (n_pts, 2, n_modes))
+            set_(self, "rotations", _frozen(rot))
+        types = ("unknown",) * n_modes if self.mode_types is None else tuple(self.mode_types)
+        if len(types) != n_modes or any(t not in MODE_TYPES for t in types):
+            raise ConfigurationError(
+                expected_given("mode_types", f"{n_modes} names from {MODE_TYPES}", types)
+            )
+        try:
+            json.dumps(dict(self.metadata))
+        except (TypeError, ValueError) as exc:
+            raise ConfigurationError(
+                expected_given("metadata", "a JSON-serialisable mapping", self.metadata)
+            ) from exc
+        set_(self, "frequencies", _frozen(f))
+        set_(self, "damping_ratios", _frozen(zeta))
+        set_(self, "shapes", _frozen(phi))
+        set_(self, "coordinates", _frozen(xyz))
+        set_(self, "tributary_lengths", _frozen(trib))
+        set_(self, "generalised_masses", _frozen(gm))
+        set_(self, "mode_types", types)
+        set_(self, "metadata", MappingProxyType(dict(self.metadata)))
+
+    # ------------------------------------------------------------------ sizes and views
+    @property
+    def n_modes(self) -> int:
+        """Number of modes."""
+        return int(self.frequencies.size)
+
+    @property
+    def n_pts(self) -> int:
+        """Number of deck load points."""
+        return int(self.shapes.shape[0])
+
+    @property
+    def x(self) -> np.ndarray:
+        """[m] along-deck coordinates of the load points, shape (n_pts,)."""
+        return self.coordinates[:, 0]
+
+    @property
+    def omega(self) -> np.ndarray:
+        """[rad/s] circular natural frequencies ω_n = 2π f_n, shape (n_modes,)."""
+        return 2 * np.pi * self.frequencies
+
+    @property
+    def phi_p(self) -> np.ndarray:
+        """[m] lateral (u_y) shapes, shape (n_pts, n_modes)."""
+        return self.shapes[:, 0, :]
+
+    @property
+    def phi_h(self) -> np.ndarray:
+        """[m] vertical (u_z) shapes, shape (n_pts, n_modes)."""
+        return self.shapes[:, 1, :]
+
+    @property
+    def phi_theta(self) -> np.ndarray:
+        """[rad] torsional (θ_x) shapes, shape (n_pts, n_modes)."""
+        return self.shapes[:, 2, :]
+
+    # ------------------------------------------------------------------ modal matrices
+    @property
+    def mass_matrix(self) -> np.ndarray:
+        """Modal mass matrix diag(m_n), shape (n_modes, n_modes)."""
+        return np.diag(self.generalised_masses)
+
+    @property
+    def stiffness_matrix(self) -> np.ndarray:
+        """Modal stiffness matrix diag(m_n ω_n²), shape (n_modes, n_modes)."""
+        return np.diag(self.generalised_masses * self.omega**2)
+
+    @property
+    def damping_matrix(self) -> np.ndarray:
+        """Modal structural damping matrix diag(2 ζ_n ω_n m_n), shape (n_modes, n_modes)."""
+        return np.diag(2 * self.damping_ratios * self.omega * self.generalised_masses)
+
+    # ------------------------------------------------------------------ derived models
+    def with_damping(self, damping_ratios: float | Sequence[float] | np.ndarray) -> ModalModel:
+        """Return a copy with new modal damping ratios (a scalar applies to every mode)."""
+        zeta = np.broadcast_to(np.asarray(damping_ratios, dtype=float), (self.n_modes,))
+        return replace(self, damping_ratios=zeta.copy())
+
+    def with_rayleigh(self, alpha: float, beta: float) -> ModalModel:
+        """Return a copy whose damping ratios are those of C = αM + βK.
+
+        Parameters
+        ----------
+        alpha : float
+            [1/s] mass-proportional coefficient.
+        beta : float
+            [s] stiffness-proportional coefficient.
+
+        See Also
+        --------
+        THESIS_RAYLEIGH : the printed ALPHAD/BETAD of the thesis (ERRATA 6).
+        """
+        zeta = rayleigh_damping_ratios(self.frequencies, alpha, beta)
+        meta = dict(self.metadata, damping={"rayleigh_alpha": alpha, "rayleigh_beta": beta})
+        return replace(self, damping_ratios=zeta, metadata=meta)
+
+    def select(self, modes: Sequence[int] | np.ndarray | slice) -> ModalModel:
+        """Return a model with a subset of the modes (indices are 0-based)."""
+        idx = np.arange(self.n_modes)[modes]
+        return replace(
+            self,
+            frequencies=self.frequencies[idx],
+            damping_ratios=self.damping_ratios[idx],
+            shapes=self.shapes[:, :, idx],
+            generalised_masses=self.generalised_masses[idx],
+            longitudinal=None if self.longitudinal is None else self.longitudinal[:, idx],
+            rotations=None if self.rotations is None else self.rotations[:, :, idx],
+            mode_types=tuple(self.mode_types[i] for i in idx),
+        )
+
+    def summary(self) -> str:
+        """A table of the modes: order, frequency, damping and type."""
+        lines = [
+            f"ModalModel {self.name!r}: {self.n_modes} modes at {self.n_pts} load points",
+            f"{'mode':>4} {'f [Hz]':>9} {'zeta [%]':>9}  type",
+        ]
+        for n in range(self.n_modes):
+            lines.append(
+                f"{n + 1:>4} {self.frequencies[n]:9.4f} {100 * self.damping_ratios[n]:9.3f}"
+                f"  {self.mode_types[n]}"
+            )
+        return "\n".join(lines)
+
+    # ------------------------------------------------------------------ NPZ + JSON
+    def save(self, path: str | Path) -> tuple[Path, Path]:
+        """Write ``<stem>.npz`` and ``<stem>.json`` (pickle-free) and return both paths."""
+        stem = Path(path)
+        if stem.suffix in (".npz", ".json"):
+            stem = stem.with_suffix("")
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {
+            "frequencies": self.frequencies,
+            "damping_ratios": self.damping_ratios,
+            "shapes": self.shapes,
+            "coordinates": self.coordinates,
+            "tributary_lengths": self.tributary_lengths,
+            "generalised_masses": self.generalised_masses,
+        }
+        if self.longitudinal is not None:
+            arrays["longitudinal"] = self.longitudinal
+        if self.rotations is not None:
+            arrays["rotations"] = self.rotations
+        npz, js = stem.with_suffix(".npz"), stem.with_suffix(".json")
+        np.savez(npz, **arrays)
+        header = {
+            "schema": _SCHEMA,
+            "name": self.name,
+            "mode_types": list(self.mode_types),
+            "arrays": sorted(arrays),
+            "units": {
+                "frequencies": "Hz",
+                "damping_ratios": "-",
+                "shapes": "(n_pts, 3, n_modes): u_y [m], u_z [m], theta_x [rad] per modal unit",
+                "coordinates": "m (x along deck, y downwind, z up)",
+                "tributary_lengths": "m",
+                "longitudinal": "m (u_x), (n_pts, n_modes)",
+                "rotations": "rad (theta_y, theta_z), (n_pts, 2, n_modes)",
+            },
+            "metadata": dict(self.metadata),
+        }
+        js.write_text(json.dumps(header, indent=2))
+        return npz, js
+
+    @classmethod
+    def load(cls, path: str | Path) -> ModalModel:
+        """Read a model written by :meth:`save` (give the stem, the ``.npz`` or the ``.json``)."""
+        stem = Path(path)
+        if stem.suffix in (".npz", ".json"):
+            stem = stem.with_suffix("")
+        npz, js = stem.with_suffix(".npz"), stem.with_suffix(".json")
+        for p in (npz, js):
+            if not p.is_file():
+                raise DataFormatError(expected_given("ModalModel file", "an existing file", str(p)))
+        header = json.loads(js.read_text())
+        if header.get("schema") != _SCHEMA:
+            raise DataFormatError(
+                expected_given(f"schema of {js}", repr(_SCHEMA), header.get("schema"))
+            )
+        with np.load(npz, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        return cls(
+            mode_types=tuple(header["mode_types"]),
+            name=header.get("name", ""),
+            metadata=header.get("metadata", {}),
+            **arrays,
+        )
+
+    # ------------------------------------------------------------------ CSV exchange
+    def to_csv(self, directory: str | Path) -> tuple[Path, Path]:
+        """Write ``modes.csv`` and ``shapes.csv`` (format in the module docstring)."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        modes_path, shapes_path = d / "modes.csv", d / "shapes.csv"
+        with modes_path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["mode", "frequency_hz", "damping_ratio", "generalised_mass", "type"])
+            for n in range(self.n_modes):
+                w.writerow(
+                    [
+                        n + 1,
+                        repr(float(self.frequencies[n])),
+                        repr(float(self.damping_ratios[n])),
+                        repr(float(self.generalised_masses[n])),
+                        self.mode_types[n],
+                    ]
+                )
+        cols = ["mode", "point", "x_m", "y_m", "z_m", "u_y_m", "u_z_m", "theta_x_rad"]
+        if self.longitudinal is not None:
+            cols.append("u_x_m")
+        if self.rotations is not None:
+            cols += ["theta_y_rad", "theta_z_rad"]
+        cols.append("tributary_m")
+        with shapes_path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            for n in range(self.n_modes):
+                for i in range(self.n_pts):
+                    row: list[Any] = [n + 1, i + 1, *map(float, self.coordinates[i])]
+                    row += list(map(float, self.shapes[i, :, n]))
+                    if self.longitudinal is not None:
+                        row.append(float(self.longitudinal[i, n]))
+                    if self.rotations is not None:
+                        row += list(map(float, self.rotations[i, :, n]))
+                    row.append(float(self.tributary_lengths[i]))
+                    w.writerow([v if isinstance(v, int) else repr(v) for v in row])
+        return modes_path, shapes_path
+
+    @classmethod
+    def from_csv(
+        cls,
+        modes_csv: str | Path,
+        shapes_csv: str | Path,
+        *,
+        name: str = "",
+        metadata: Mapping[str, Any] | None = None,
+    ) -> ModalModel:
+        """Build a model from the two CSV files of another FE program (see the module docstring).
+
+        Parameters
+        ----------
+        modes_csv, shapes_csv : path
+            The files; header rows are required, extra columns are ignored.
+        name : str, optional
+            Label of the model.
+        metadata : mapping, optional
+            Provenance to keep; the file names are added.
+        """
+        modes = _read_csv(Path(modes_csv), ("mode", "frequency_hz"))
+        rows = _read_csv(Path(shapes_csv), _SHAPE_REQUIRED)
+        mode_ids = [int(r["mode"]) for r in modes]
+        if sorted(mode_ids) != list(range(1, len(mode_ids) + 1)):
+            raise DataFormatError(
+                expected_given(f"mode numbers in {modes_csv}", "1..n_modes, each once", mode_ids)
+            )
+        modes.sort(key=lambda r: int(r["mode"]))
+        n_modes = len(modes)
+        points = sorted({int(r["point"]) for r in rows})
+        n_pts = len(points)
+        if len(rows) != n_modes * n_pts:
+            raise DataFormatError(
+                f"{shapes_csv}: expected {n_modes} modes x {n_pts} points = {n_modes * n_pts} "
+                f"rows, got {len(rows)}"
+            )
+        pidx = {p: k for k, p in enumerate(points)}
+        header = rows[0].keys()
+        has_ux = "u_x_m" in header
+        has_rot = "theta_y_rad" in header and "theta_z_rad" in header
+        has_trib = "tributary_m" in header
+        shapes = np.full((n_pts, 3, n_modes), np.nan)
+        xyz = np.full((n_pts, 3), np.nan)
+        ux = np.full((n_pts, n_modes), np.nan) if has_ux else None
+        rot = np.full((n_pts, 2, n_modes), np.nan) if has_rot else None
+        trib = np.full(n_pts, np.nan) if has_trib else None
+        for r in rows:
+            i, n = pidx[int(r["point"])], int(r["mode"]) - 1
+            if not 0 <= n < n_modes:
+                raise DataFormatError(
+                    expected_given(f"mode in {shapes_csv}", f"1..{n_modes}", r["mode"])
+                )
+            xyz[i] = [float(r["x_m"]), float(r["y_m"]), float(r["z_m"])]
+            shapes[i, :, n] = [float(r["u_y_m"]), float(r["u_z_m"]), float(r["theta_x_rad"])]
+            if ux is not None:
+                ux[i, n] = float(r["u_x_m"])
+            if rot is not None:
+                rot[i, :, n] = [float(r["theta_y_rad"]), float(r["theta_z_rad"])]
+            if trib is not None:
+                trib[i] = float(r["tributary_m"])
+        if np.isnan(shapes).any():
+            raise DataFormatError(f"{shapes_csv}: some (mode, point) pairs are missing")
+        order = np.argsort(xyz[:, 0])
+
+        def col(key: str, default: float) -> np.ndarray:
+            return np.array([float(r[key]) if r.get(key, "") != "" else default for r in modes])
+
+        meta = dict(metadata or {}, source={"modes": str(modes_csv), "shapes": str(shapes_csv)})
+        return cls(
+            frequencies=col("frequency_hz", np.nan),
+            damping_ratios=col("damping_ratio", 0.0),
+            generalised_masses=col("generalised_mass", 1.0),
+            shapes=shapes[order],
+            coordinates=xyz[order],
+            tributary_lengths=None if trib is None else trib[order],
+            longitudinal=None if ux is None else ux[order],
+            rotations=None if rot is None else rot[order],
+            mode_types=tuple(r.get("type", "") or "unknown" for r in modes),
+            name=name,
+            metadata=meta,
+        )
+
+
+_SHAPE_REQUIRED = ("mode", "point", "x_m", "y_m", "z_m", "u_y_m", "u_z_m", "theta_x_rad")
+
+
+def _read_csv(path: Path, required: Sequence[str]) -> list[dict[str, str]]:
+    if not path.is_file():
+        raise DataFormatError(expected_given("CSV file", "an existing file", str(path)))
+    with path.open(newline="") as fh:
+        reader = csv.DictReader(row for row in fh if not row.lstrip().startswith("#"))
+        missing = [c for c in required if c not in (reader.fieldnames or [])]
+        if missing:
+            raise DataFormatError(
+                expected_given(
+                    f"columns of {path}", f"at least {list(required)}", reader.fieldnames
+                )
+            )
+        return [dict(r) for r in reader]

@@ -1,0 +1,1 @@
+"""Turbulent wind fields: mean profiles, spectra, coherence, covariance, AR and SRM generators."""
