@@ -1,0 +1,1 @@
+# conf/ is shipped as the package torchbuffet.conf so that Hydra finds it after any install.

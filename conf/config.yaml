@@ -1,0 +1,33 @@
+# torchbuffet main job: Monte Carlo time-domain buffeting of a bridge at one mean wind speed,
+# cross-checked against the frequency-domain solution.
+#
+#   torchbuffet                                   # Qingzhou, U = 42 m/s, rational self-excited forces
+#   torchbuffet U=24 self_excited=quasi_steady    # another speed and model
+#   torchbuffet -m U=24,28,32,36 self_excited=none,quasi_steady,rational   # sweep (Fig. 6.34)
+#   torchbuffet +experiment=thesis                # the thesis's own presets (ERRATA 5, 6, 7)
+#   torchbuffet mc=quick                          # a fast smoke run
+defaults:
+  - bridge: qingzhou
+  - wind: qingzhou
+  - aero: qingzhou
+  - self_excited: rational
+  - solver: newmark
+  - mc: default
+  - hydra: default
+  - _self_
+
+# [m/s] mean wind speed at deck height
+U: 42.0
+# float64 (default) or float32 (throughput)
+dtype: float64
+# torch.set_num_threads; null keeps torch's default
+threads: null
+# progress bars on long work
+progress: true
+# what the job writes besides results.json
+outputs:
+  figures: true
+  # frequency-domain cross-check of the time-domain RMS
+  frequency_domain: true
+  # static wind response along the deck (Figs. 6.25-6.26)
+  static: true
