@@ -1,2 +1,63 @@
 """Section aerodynamics: buffeting loads, admittance, flutter derivatives, RFA, self-excited
-forces."""
+forces.
+
+Modules (by physics)
+--------------------
+section              :class:`SectionAero` (B, D, ρ, static coefficients with explicit reference
+                     lengths), mean forces (5.2), buffeting matrix (5.3/5.4, ERRATA 3, 5),
+                     quasi-steady self-excited section matrices (5.5)
+buffeting            buffeting forces, modal buffeting influence, ``ADMITTANCE`` (unity, Sears,
+                     Liepmann, Davenport), the time-domain Sears filter
+flutter_derivatives  :class:`FlutterDerivatives` sources: tabulated (Appendix 2), Theodorsen,
+                     quasi-steady
+rational             rational-function approximation (5.19, ERRATA 8-9), the thesis's printed fit
+element              consistent element aeroelastic matrices (5.6-5.11, ERRATA 14), assembly and
+                     modal pair projections
+self_excited         :class:`LinearSelfExcited`, ``SELF_EXCITED`` (none, quasi_steady, rational,
+                     quasi_steady_nonlinear), frequency-domain operator, aerodynamic damping
+
+Sign conventions are those of the package docstring (ARCHITECTURE.md).
+"""
+
+from .buffeting import ADMITTANCE, SearsFilter, admittance, modal_buffeting_matrices
+from .flutter_derivatives import (
+    FlutterDerivatives,
+    QuasiSteadyFlutterDerivatives,
+    TabulatedFlutterDerivatives,
+    TheodorsenFlutterDerivatives,
+    qingzhou_flutter_derivatives,
+)
+from .rational import RationalApproximation, fit_rational, thesis_published_rfa
+from .section import SectionAero, StaticCoefficientTable, mean_forces
+from .self_excited import (
+    SELF_EXCITED,
+    LinearSelfExcited,
+    QuasiSteadyNonlinear,
+    aerodynamic_damping_ratio,
+    build_self_excited,
+    frequency_domain_operator,
+)
+
+__all__ = [
+    "ADMITTANCE",
+    "SELF_EXCITED",
+    "FlutterDerivatives",
+    "LinearSelfExcited",
+    "QuasiSteadyFlutterDerivatives",
+    "QuasiSteadyNonlinear",
+    "RationalApproximation",
+    "SearsFilter",
+    "SectionAero",
+    "StaticCoefficientTable",
+    "TabulatedFlutterDerivatives",
+    "TheodorsenFlutterDerivatives",
+    "admittance",
+    "aerodynamic_damping_ratio",
+    "build_self_excited",
+    "fit_rational",
+    "frequency_domain_operator",
+    "mean_forces",
+    "modal_buffeting_matrices",
+    "qingzhou_flutter_derivatives",
+    "thesis_published_rfa",
+]

@@ -18,18 +18,61 @@ In the frequency domain (q = q̂ e^{iωt}) the operator is
     Q_se(ω) = K_ae + iω C_ae - ω² M_ae + Σ_k A_k iω / (iω + λ_k),
 
 which :meth:`LinearSelfExcited.transfer` returns.
+
+Models (the :data:`SELF_EXCITED` registry, :func:`build_self_excited`)
+----------------------------------------------------------------------
+``none``
+    No self-excited forces (zero operator).
+``quasi_steady`` (thesis case 1, Eqs. 5.5, 5.9-5.15)
+    Strip theory with the quasi-steady section matrices of
+    :func:`~torchbuffet.aero.section.quasi_steady_matrices`. ``discretisation="consistent"``
+    (default, the thesis's Matrix27 elements): the element matrices of
+    :mod:`~torchbuffet.aero.element` assembled over the deck elements between consecutive load
+    points and projected with the ModalModel's rotations; ``"lumped"``: tributary lengths at the
+    load points. Both give full (coupled) modal matrices. All three DOFs are included by default
+    (``lateral=True``, as in the thesis's case 1).
+``rational`` (thesis case 2, Lin's model, Eqs. 5.20-5.21 with ERRATA 9)
+    From a fitted :class:`~torchbuffet.aero.rational.RationalApproximation`: modal aerodynamic
+    stiffness (C1), damping (C2), apparent mass (Roger term) and one set of n_modes lag states
+    per distinct d_k (λ_k = d_k U/B). Lateral terms: the Qingzhou data have no P*, and the thesis
+    (Section 6.4.2) keeps only vertical bending and torsion, so by default (``lateral="none"``)
+    there are no lateral self-excited terms; ``lateral="quasi_steady"`` adds the quasi-steady
+    drag-row and p-column terms for the pairs the RFA lacks. Default discretisation "lumped" (the
+    thesis applies Lin's forces at the nodes).
+``quasi_steady_nonlinear``
+    Not linear: a :class:`QuasiSteadyNonlinear` load object evaluating the total deck forces
+    from the instantaneous relative wind and effective angle of attack (batched in torch). Its
+    :meth:`~QuasiSteadyNonlinear.linearise` gives the lumped ``quasi_steady`` operator.
+
+:class:`FrequencyDomainSelfExcited` evaluates the aeroelastic operator at any ω directly from
+tabulated (or any other) flutter derivatives, for which K = ωB/U depends on ω and U; it has the
+same ``.transfer(omega)`` as :class:`LinearSelfExcited`. :func:`aerodynamic_damping_ratio` gives
+the modal aerodynamic damping of any of them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
+import torch
 
-from .._checks import check_shape, finite_array, nonnegative
-from ..errors import ConfigurationError, expected_given
+from .._checks import check_shape, finite_array, nonnegative, reject_unknown
+from .._registry import Registry
+from ..errors import ConfigurationError, ShapeError, UnstableModelError, expected_given
 
-__all__ = ["LinearSelfExcited"]
+__all__ = [
+    "SELF_EXCITED",
+    "FrequencyDomainSelfExcited",
+    "LinearSelfExcited",
+    "QuasiSteadyNonlinear",
+    "aerodynamic_damping_ratio",
+    "build_self_excited",
+    "frequency_domain_operator",
+    "modified_rayleigh_damping",
+    "section_to_modal",
+]
 
 
 def _frozen(a) -> np.ndarray:
@@ -157,3 +200,654 @@ class LinearSelfExcited:
             a[s, n : 2 * n] = np.eye(n)
             a[s, s] = -lam * np.eye(n)
         return a
+
+
+# ====================================================================== builders
+from .element import pair_projections  # noqa: E402  (after LinearSelfExcited, which has no deps)
+from .flutter_derivatives import PAIRS, SCALE_EXPONENTS, FlutterDerivatives  # noqa: E402
+from .rational import RationalApproximation, fit_rational  # noqa: E402
+from .section import SectionAero, quasi_steady_matrices  # noqa: E402
+
+#: Registry of self-excited force models: name -> builder ``(modal, section, U, **options)``.
+SELF_EXCITED = Registry("self-excited force model")
+
+_LATERAL_ROWS_COLS = ((0, 0), (0, 1), (0, 2), (1, 0), (2, 0))  # F_y row and p column
+
+
+def _check_U(U) -> float:
+    u = float(U)
+    if not np.isfinite(u) or u <= 0:
+        raise ConfigurationError(expected_given("U [m/s] mean wind speed", "a value > 0", U))
+    return u
+
+
+def section_to_modal(P, projections: np.ndarray) -> np.ndarray:
+    """Modal matrix Σ_rs P[r, s] G[r, s] of a section matrix P (3, 3) that is constant along
+    the deck; ``projections`` from :func:`~torchbuffet.aero.element.pair_projections`.
+
+    Returns shape (n_modes, n_modes). P may also be (n_f, 3, 3) (complex), giving
+    (n_f, n_modes, n_modes).
+    """
+    p = np.asarray(P)
+    if p.ndim == 2:
+        return np.einsum("rs,rsmn->mn", p, projections)
+    return np.einsum("frs,rsmn->fmn", p, projections)
+
+
+def _lateral_mask(include: bool) -> np.ndarray:
+    m = np.ones((3, 3))
+    if not include:
+        for r, s in _LATERAL_ROWS_COLS:
+            m[r, s] = 0.0
+    return m
+
+
+@SELF_EXCITED.register("none")
+def build_none(modal, section: SectionAero, U: float, **options) -> LinearSelfExcited:
+    """The zero operator (no self-excited forces)."""
+    reject_unknown("self-excited model 'none'", options, ())
+    n = modal.n_modes
+    return LinearSelfExcited(
+        U=_check_U(U), stiffness=np.zeros((n, n)), damping=np.zeros((n, n)), model="none"
+    )
+
+
+@SELF_EXCITED.register("quasi_steady", "quasi-steady", "qs")
+def build_quasi_steady(
+    modal,
+    section: SectionAero,
+    U: float,
+    *,
+    discretisation: str = "consistent",
+    lateral: bool = True,
+    rayleigh_beta: float | None = None,
+    rayleigh_form: str = "modified",
+) -> LinearSelfExcited:
+    """Quasi-steady strip-theory operator (thesis case 1; Eqs. 5.5, 5.9-5.15).
+
+    Parameters
+    ----------
+    modal : ModalModel
+    section : SectionAero
+    U : float
+        [m/s] mean wind speed at deck level.
+    discretisation : {"consistent", "lumped"}
+        Consistent element matrices (Matrix27, needs ``modal.rotations``) or tributary lumping.
+    lateral : bool
+        Include the drag row and the p column (default True, as the thesis's case 1).
+    rayleigh_beta : float, optional
+        [s] stiffness-proportional Rayleigh coefficient β of the structural damping, to model how
+        it interacts with the aeroelastic stiffness (Eq. 5.15). None (default) ignores it.
+    rayleigh_form : {"modified", "uncorrected"}
+        ``"modified"`` is the thesis's (5.15): C̄ = αM + β(K - K_ae), C̄_ae = C_ae - βK_ae, whose
+        net damping C̄ - C̄_ae = αM + βK - C_ae is exactly that of Rayleigh damping of the wind-off
+        structure plus the plain aeroelastic damping: the operator is unchanged.
+        ``"uncorrected"`` is what ANSYS does when BETAD multiplies the total stiffness
+        K - K_ae (Matrix27 stiffness included) without the correction: an extra -βK_ae damping,
+        returned here as C_ae + βK_ae in the operator's damping.
+
+    Returns
+    -------
+    LinearSelfExcited
+        Without lag states; ``stiffness`` = Φᵀ K_ae Φ, ``damping`` = Φᵀ C_ae Φ (full matrices).
+    """
+    u = _check_U(U)
+    g = pair_projections(modal, discretisation)
+    k_se, c_se = quasi_steady_matrices(section, u)
+    mask = _lateral_mask(bool(lateral))
+    k = section_to_modal(k_se * mask, g)
+    c = section_to_modal(c_se * mask, g)
+    if rayleigh_form not in ("modified", "uncorrected"):
+        raise ConfigurationError(
+            expected_given("rayleigh_form", "'modified' or 'uncorrected'", rayleigh_form)
+        )
+    if rayleigh_beta is not None:
+        beta = nonnegative("rayleigh_beta [s]", rayleigh_beta)
+        if rayleigh_form == "uncorrected":
+            c = c + beta * k
+    return LinearSelfExcited(U=u, stiffness=k, damping=c, model=f"quasi_steady/{discretisation}")
+
+
+def _rational_section_terms(rfa: RationalApproximation, section: SectionAero, U: float, pairs):
+    """Section matrices (3, 3) of the RFA at speed U: stiffness, damping, mass and per-lag gains."""
+    B, half_rho = section.B, 0.5 * section.rho
+    k = np.zeros((3, 3))
+    c = np.zeros((3, 3))
+    m = np.zeros((3, 3))
+    for p in pairs:
+        r, s, _, _ = PAIRS[p]
+        t = rfa.terms[p]
+        e = SCALE_EXPONENTS[r, s]
+        k[r, s] = half_rho * U**2 * B**e * t.C1
+        c[r, s] = half_rho * U * B ** (e + 1) * t.C2
+        m[r, s] = half_rho * B ** (e + 2) * t.C_mass
+    lags = []
+    for d, members in rfa.lag_groups():
+        a = np.zeros((3, 3))
+        for p, cval in members.items():
+            if p in pairs:
+                r, s, _, _ = PAIRS[p]
+                a[r, s] = half_rho * U**2 * B ** SCALE_EXPONENTS[r, s] * cval
+        if np.any(a):
+            lags.append((d * U / B, a))
+    return k, c, m, lags
+
+
+@SELF_EXCITED.register("rational", "lin", "rfa")
+def build_rational(
+    modal,
+    section: SectionAero,
+    U: float,
+    *,
+    rfa: RationalApproximation | None = None,
+    derivatives: FlutterDerivatives | None = None,
+    fit_options: dict | None = None,
+    pairs: tuple[str, ...] | None = None,
+    discretisation: str = "lumped",
+    lateral: str = "none",
+) -> LinearSelfExcited:
+    """Lin's rational model (thesis case 2; Eqs. 5.19-5.21 with ERRATA 9 and 10).
+
+    For a pair (r, s) with Q(K) = C1 + C2 iK + Σ C_k iK/(iK + d_k) + C_m (iK)² the section force
+    is ½ρU² B^e [C1 q_s + C2 (B/U) q̇_s + C_m (B/U)² q̈_s + Σ C_k y_k] with ẏ_k = -(d_k U/B) y_k
+    + q̇_s; projected on the modes this gives K_ae, C_ae, M_ae and one gain matrix A_k per distinct
+    d_k (grouped over the pairs).
+
+    Parameters
+    ----------
+    modal : ModalModel
+    section : SectionAero
+        B and ρ (the RFA is dimensionless; B must be the chord of its K).
+    U : float
+        [m/s] mean wind speed.
+    rfa : RationalApproximation, optional
+        The fitted model. If None, ``derivatives`` are fitted with ``fit_options``.
+    derivatives : FlutterDerivatives, optional
+        Source to fit when ``rfa`` is None.
+    fit_options : dict, optional
+        Keyword arguments of :func:`~torchbuffet.aero.rational.fit_rational`.
+    pairs : tuple of str, optional
+        Pairs of the RFA to use; default all of them.
+    discretisation : {"lumped", "consistent"}
+    lateral : {"none", "quasi_steady"}
+        Lateral self-excited terms (module docstring). Default "none" (thesis case 2).
+
+    Raises
+    ------
+    UnstableModelError
+        If a d_k <= 0 (e.g. the thesis's published coefficients, ERRATA 8).
+    """
+    u = _check_U(U)
+    if rfa is None:
+        if derivatives is None:
+            raise ConfigurationError(
+                expected_given("rational model input", "rfa= or derivatives=", None)
+            )
+        rfa = fit_rational(derivatives, **(fit_options or {}))
+    elif derivatives is not None or fit_options:
+        raise ConfigurationError(
+            "rational model: give rfa= or derivatives= (+ fit_options=), not both"
+        )
+    if not isinstance(rfa, RationalApproximation):
+        raise ConfigurationError(expected_given("rfa", "a RationalApproximation", rfa))
+    if not rfa.stable:
+        raise UnstableModelError(
+            f"rational model {rfa.label!r}: lag coefficients d_k <= 0 (min d = {rfa.min_d:.4g}) do "
+            "not decay (ERRATA 8); refit with fit_rational (d_k > 0)"
+        )
+    if lateral not in ("none", "quasi_steady"):
+        raise ConfigurationError(expected_given("lateral", "'none' or 'quasi_steady'", lateral))
+    use = rfa.pairs if pairs is None else tuple(pairs)
+    missing = [p for p in use if p not in rfa.pairs]
+    if missing:
+        raise ConfigurationError(expected_given("pairs", f"pairs of the RFA {rfa.pairs}", missing))
+    g = pair_projections(modal, discretisation)
+    k, c, m, lags = _rational_section_terms(rfa, section, u, use)
+    if lateral == "quasi_steady":
+        k_qs, c_qs = quasi_steady_matrices(section, u)
+        have = {PAIRS[p][:2] for p in use}
+        for r, s in _LATERAL_ROWS_COLS:
+            if (r, s) not in have:
+                k[r, s] = k_qs[r, s]
+                c[r, s] = c_qs[r, s]
+    rates = np.array([lam for lam, _ in lags])
+    gains = np.array([section_to_modal(a, g) for _, a in lags]).reshape(
+        len(lags), modal.n_modes, modal.n_modes
+    )
+    return LinearSelfExcited(
+        U=u,
+        stiffness=section_to_modal(k, g),
+        damping=section_to_modal(c, g),
+        mass=section_to_modal(m, g),
+        lag_rates=rates,
+        lag_gains=gains,
+        model=f"rational/{discretisation}",
+    )
+
+
+@SELF_EXCITED.register("quasi_steady_nonlinear", "nonlinear")
+def build_quasi_steady_nonlinear(modal, section: SectionAero, U, **options) -> QuasiSteadyNonlinear:
+    """The non-linear quasi-steady load object (not a LinearSelfExcited; module docstring).
+
+    ``modal`` is only used to check the length of a per-point ``U``; options are those of
+    :class:`QuasiSteadyNonlinear`.
+    """
+    reject_unknown(
+        "self-excited model 'quasi_steady_nonlinear'", options, ("coefficients", "include_mean")
+    )
+    u = np.asarray(U, dtype=float)
+    if u.ndim == 1:
+        check_shape("U [m/s] per load point", u, (modal.n_pts,))
+    return QuasiSteadyNonlinear(section=section, U=U, **options)
+
+
+def build_self_excited(name: str | Callable, modal, section: SectionAero, U, **options):
+    """Build a self-excited force model by name (or user builder) for mean speed U.
+
+    Parameters
+    ----------
+    name : str or callable
+        A name of :data:`SELF_EXCITED` (``"none"``, ``"quasi_steady"``, ``"rational"``,
+        ``"quasi_steady_nonlinear"``) or a builder ``(modal, section, U, **options)``.
+    modal : ModalModel
+    section : SectionAero
+    U : float
+        [m/s] mean wind speed.
+    **options
+        Options of the builder; unknown options raise ConfigurationError.
+
+    Returns
+    -------
+    LinearSelfExcited or QuasiSteadyNonlinear
+    """
+    builder = SELF_EXCITED.resolve(name)
+    try:
+        return builder(modal, section, U, **options)
+    except TypeError as exc:
+        if "unexpected keyword" in str(exc):
+            raise ConfigurationError(f"self-excited model {name!r}: {exc}") from exc
+        raise
+
+
+# ====================================================================== frequency domain
+@dataclass(frozen=True, eq=False)
+class FrequencyDomainSelfExcited:
+    """Modal aeroelastic operator Q_se(ω) from flutter derivatives at any ω (K = ωB/U).
+
+    ``transfer(omega)[f] = Σ_rs ½ρU² B^e_rs Q_rs(ω_f B/U) G[r, s]`` (+ optional quasi-steady
+    lateral terms K_lat + iω C_lat), the same quantity as :meth:`LinearSelfExcited.transfer`.
+    Build with :func:`frequency_domain_operator`.
+
+    Parameters
+    ----------
+    U : float
+        [m/s] mean wind speed.
+    section : SectionAero
+    source : FlutterDerivatives
+        Tabulated, Theodorsen, quasi-steady or a fitted RFA.
+    projections : numpy.ndarray
+        G from :func:`~torchbuffet.aero.element.pair_projections`, (3, 3, n_modes, n_modes).
+    pairs : tuple of str
+        Pairs used.
+    lateral_stiffness, lateral_damping : numpy.ndarray
+        Modal quasi-steady lateral terms (zero unless requested), (n_modes, n_modes).
+    """
+
+    U: float
+    section: SectionAero
+    source: FlutterDerivatives
+    projections: np.ndarray
+    pairs: tuple[str, ...]
+    lateral_stiffness: np.ndarray = field(default=None)
+    lateral_damping: np.ndarray = field(default=None)
+    model: str = "flutter_derivatives"
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modal coordinates."""
+        return int(self.projections.shape[-1])
+
+    def transfer(self, omega) -> np.ndarray:
+        """Q_se(ω), shape (n_f, n_modes, n_modes), complex; ω [rad/s] > 0 (or >= 0 when the
+        source has a zero-frequency limit, e.g. RFA, Theodorsen, quasi-steady)."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        if np.any(~np.isfinite(w)) or np.any(w < 0):
+            raise ConfigurationError(expected_given("omega [rad/s]", "finite values >= 0", omega))
+        B = self.section.B
+        K = w * B / self.U
+        q = self.source.section_matrix(K, pairs=self.pairs)
+        scale = 0.5 * self.section.rho * self.U**2 * float(B) ** SCALE_EXPONENTS
+        out = section_to_modal(q * scale, self.projections)
+        if self.lateral_stiffness is not None:
+            out = out + self.lateral_stiffness + 1j * w[:, None, None] * self.lateral_damping
+        return out
+
+
+def frequency_domain_operator(
+    modal,
+    section: SectionAero,
+    U: float,
+    derivatives: FlutterDerivatives,
+    *,
+    pairs: tuple[str, ...] | None = None,
+    discretisation: str = "lumped",
+    lateral: str = "none",
+) -> FrequencyDomainSelfExcited:
+    """Frequency-domain aeroelastic operator from flutter derivatives (tabulated or fitted).
+
+    Parameters
+    ----------
+    modal : ModalModel
+    section : SectionAero
+    U : float
+        [m/s] mean wind speed.
+    derivatives : FlutterDerivatives
+        E.g. :func:`~torchbuffet.aero.flutter_derivatives.qingzhou_flutter_derivatives` (K is
+        ωB/U, so the table is read at U/(fB) = 2πU/(ωB)), Theodorsen, or a RationalApproximation.
+    pairs : tuple of str, optional
+        Pairs to use (default all of the source).
+    discretisation : {"lumped", "consistent"}
+    lateral : {"none", "quasi_steady"}
+        Add quasi-steady lateral terms for the pairs the source lacks (see
+        :func:`build_rational`).
+    """
+    u = _check_U(U)
+    if not isinstance(derivatives, FlutterDerivatives):
+        raise ConfigurationError(
+            expected_given("derivatives", "a FlutterDerivatives source", derivatives)
+        )
+    use = derivatives.pairs if pairs is None else tuple(pairs)
+    g = pair_projections(modal, discretisation)
+    k_lat = c_lat = None
+    if lateral == "quasi_steady":
+        k_qs, c_qs = quasi_steady_matrices(section, u)
+        have = {PAIRS[p][:2] for p in use}
+        mk, mc = np.zeros((3, 3)), np.zeros((3, 3))
+        for r, s in _LATERAL_ROWS_COLS:
+            if (r, s) not in have:
+                mk[r, s], mc[r, s] = k_qs[r, s], c_qs[r, s]
+        k_lat, c_lat = section_to_modal(mk, g), section_to_modal(mc, g)
+    elif lateral != "none":
+        raise ConfigurationError(expected_given("lateral", "'none' or 'quasi_steady'", lateral))
+    return FrequencyDomainSelfExcited(
+        U=u,
+        section=section,
+        source=derivatives,
+        projections=g,
+        pairs=use,
+        lateral_stiffness=k_lat,
+        lateral_damping=c_lat,
+        model=f"flutter_derivatives/{derivatives.label}/{discretisation}",
+    )
+
+
+# ====================================================================== modal damping
+def aerodynamic_damping_ratio(
+    operator, modal, modes=None, *, method: str = "diagonal"
+) -> np.ndarray:
+    """Modal aerodynamic damping ratios of a self-excited operator.
+
+    ``"diagonal"``: ζ_ae,n = -Im Q_se,nn(ω_n) / (2 m_n ω_n²), the equivalent viscous damping of
+    the operator's diagonal at the mode's still-air frequency. For the quasi-steady model this is
+    ζ_ae,n = -C_ae,nn / (2 ω_n m_n); for the RFA and tabulated operators Q is evaluated at
+    K = ω_n B/U. Positive means the wind damps the mode.
+
+    ``"eigen"`` (LinearSelfExcited only): ζ = -Re λ / |λ| of the eigenvalue of the coupled
+    aeroelastic state matrix (structural damping excluded) whose eigenvector is dominated by
+    mode n; this includes aerodynamic coupling and stiffness effects.
+
+    Parameters
+    ----------
+    operator : LinearSelfExcited or FrequencyDomainSelfExcited
+    modal : ModalModel
+    modes : int or sequence of int, optional
+        0-based mode indices; default all.
+    method : {"diagonal", "eigen"}
+
+    Returns
+    -------
+    numpy.ndarray
+        [-] damping ratios, shape (n_sel,).
+    """
+    idx = np.arange(modal.n_modes) if modes is None else np.atleast_1d(np.asarray(modes, dtype=int))
+    if operator.n_modes != modal.n_modes:
+        raise ShapeError(
+            "operator and modal model: expected equal n_modes, "
+            f"got {operator.n_modes} and {modal.n_modes}"
+        )
+    w = modal.omega
+    m = modal.generalised_masses
+    if method == "diagonal":
+        out = np.empty(idx.size)
+        for j, n in enumerate(idx):
+            q = operator.transfer(w[n])[0]
+            out[j] = -q[n, n].imag / (2 * m[n] * w[n] ** 2)
+        return out
+    if method != "eigen":
+        raise ConfigurationError(expected_given("method", "'diagonal' or 'eigen'", method))
+    if not isinstance(operator, LinearSelfExcited):
+        raise ConfigurationError(
+            expected_given(
+                "operator for method='eigen'", "a LinearSelfExcited", type(operator).__name__
+            )
+        )
+    nm = modal.n_modes
+    a = operator.state_matrix(modal.mass_matrix, np.zeros((nm, nm)), modal.stiffness_matrix)
+    lam, vec = np.linalg.eig(a)
+    up = lam.imag > 0
+    lam, vec = lam[up], vec[:, up]
+    q = np.abs(vec[:nm])
+    dominant = np.argmax(q / np.linalg.norm(q, axis=0), axis=0)
+    out = np.empty(idx.size)
+    for j, n in enumerate(idx):
+        cand = np.flatnonzero(dominant == n)
+        if cand.size == 0:
+            raise ConfigurationError(
+                f"mode {n}: no eigenvalue of the coupled system is dominated by it"
+            )
+        best = cand[np.argmin(np.abs(lam[cand].imag - w[n]))]
+        out[j] = -lam[best].real / abs(lam[best])
+    return out
+
+
+def modified_rayleigh_damping(
+    operator: LinearSelfExcited, modal, alpha: float, beta: float
+) -> dict:
+    """The thesis's modified Rayleigh damping (Eq. 5.15) in modal form, and what it amounts to.
+
+    C̄ = αM + β(K - K_ae) and C̄_ae = C_ae - βK_ae, so the net damping of Eq. (5.14) is
+    C̄ - C̄_ae = αM + βK - C_ae: the βK_ae terms cancel exactly, i.e. (5.15) is Rayleigh damping
+    of the wind-off structure with the plain aeroelastic damping. Without the correction
+    (ANSYS's BETAD applied to the total stiffness K - K_ae) the net damping is
+    αM + βK - C_ae - βK_ae (see ``rayleigh_form="uncorrected"`` of :func:`build_quasi_steady`).
+
+    Parameters
+    ----------
+    operator : LinearSelfExcited
+    modal : ModalModel
+    alpha : float
+        [1/s] mass-proportional coefficient (ALPHAD).
+    beta : float
+        [s] stiffness-proportional coefficient (BETAD).
+
+    Returns
+    -------
+    dict
+        ``C_bar`` (5.15a), ``C_ae_bar`` (5.15b), ``net`` = C̄ - C̄_ae, ``net_uncorrected``, and
+        ``delta_zeta_uncorrected`` [-] = -β K_ae,nn / (2 m_n ω_n) per mode (the extra damping
+        ratio the uncorrected form adds), all modal (n_modes, n_modes) or (n_modes,).
+    """
+    m, k = modal.mass_matrix, modal.stiffness_matrix
+    c_bar = alpha * m + beta * (k - operator.stiffness)
+    c_ae_bar = operator.damping - beta * operator.stiffness
+    net = c_bar - c_ae_bar
+    unc = alpha * m + beta * k - beta * operator.stiffness - operator.damping
+    dz = -beta * np.diag(operator.stiffness) / (2 * modal.generalised_masses * modal.omega)
+    return {
+        "C_bar": c_bar,
+        "C_ae_bar": c_ae_bar,
+        "net": net,
+        "net_uncorrected": unc,
+        "delta_zeta_uncorrected": dz,
+    }
+
+
+# ====================================================================== non-linear quasi-steady
+@dataclass(frozen=True, eq=False)
+class QuasiSteadyNonlinear:
+    """Total deck forces from the instantaneous relative wind (non-linear quasi-steady model).
+
+    At each load point the relative wind has components (thesis Sections 5.1 and 5.3.1)::
+
+        V_y = U + u - ṗ,   V_z = w - ḣ - R_0 θ̇,   |V|² = V_y² + V_z²,   φ = atan2(V_z, V_y)
+
+    and the effective (nose-up) angle of attack is α = φ - θ. Drag acts along the relative wind,
+    lift perpendicular to it, and the forces per unit length in the global frame are::
+
+        F_y = ½ρ|V|² [L_D C_D(α) cos φ - L_L C_L(α) sin φ]
+        F_z = ½ρ|V|² [L_D C_D(α) sin φ + L_L C_L(α) cos φ]
+        M_x = -½ρ|V|² L_M² C_M(α)
+
+    with C(α) from the section's table or its linear slopes. Linearised about the mean state this
+    is exactly the mean force + the linear buffeting force + the quasi-steady self-excited force
+    (tested). It is what the thesis names as the reason for the time domain (Section 5.1) but never
+    applies.
+
+    Parameters
+    ----------
+    section : SectionAero
+    U : float or array_like
+        [m/s] mean wind speed, scalar or per load point (n_pts,).
+    coefficients : {"linear", "table"}
+        C(α) = C + C'α (default), or the section's :class:`StaticCoefficientTable`.
+    include_mean : bool
+        Include the mean (static) forces (default True); False subtracts the mean forces at zero
+        turbulence and motion, leaving the fluctuating part.
+    """
+
+    section: SectionAero
+    U: float | np.ndarray
+    coefficients: str = "linear"
+    include_mean: bool = True
+
+    def __post_init__(self) -> None:
+        u = np.asarray(self.U, dtype=float)
+        if u.ndim > 1 or np.any(~np.isfinite(u)) or np.any(u <= 0):
+            raise ConfigurationError(
+                expected_given("U [m/s]", "a value > 0 or a 1-D array of them", self.U)
+            )
+        if self.coefficients not in ("linear", "table"):
+            raise ConfigurationError(
+                expected_given("coefficients", "'linear' or 'table'", self.coefficients)
+            )
+        if self.coefficients == "table" and self.section.table is None:
+            raise ConfigurationError(
+                expected_given(
+                    "section.table for coefficients='table'", "a StaticCoefficientTable", None
+                )
+            )
+        object.__setattr__(self, "U", u.copy() if u.ndim else float(u))
+
+    def _coefficients(self, alpha: torch.Tensor):
+        s = self.section
+        if self.coefficients == "table":
+            return s.table(alpha)
+        return s.C_D + s.dC_D * alpha, s.C_L + s.dC_L * alpha, s.C_M + s.dC_M * alpha
+
+    def forces(
+        self,
+        u: torch.Tensor,
+        w: torch.Tensor,
+        p: torch.Tensor,
+        h: torch.Tensor,
+        theta: torch.Tensor,
+        p_dot: torch.Tensor,
+        h_dot: torch.Tensor,
+        theta_dot: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Forces per unit length at the load points.
+
+        Parameters
+        ----------
+        u, w : torch.Tensor
+            [m/s] turbulence, shape (batch, n_pts) (any common shape ending in n_pts works).
+        p, h, theta : torch.Tensor
+            [m, m, rad] deck displacements; p and h do not enter the quasi-steady forces and are
+            accepted for a uniform interface.
+        p_dot, h_dot, theta_dot : torch.Tensor
+            [m/s, m/s, rad/s] deck velocities.
+
+        Returns
+        -------
+        (F_y, F_z, M_x) : tuple of torch.Tensor
+            [N/m, N/m, N m/m], each of the shape of ``u``.
+        """
+        shape = u.shape
+        for name, t in (
+            ("w", w),
+            ("p", p),
+            ("h", h),
+            ("theta", theta),
+            ("p_dot", p_dot),
+            ("h_dot", h_dot),
+            ("theta_dot", theta_dot),
+        ):
+            if t.shape != shape:
+                raise ShapeError(
+                    f"{name}: expected shape {tuple(shape)} (that of u), got {tuple(t.shape)}"
+                )
+        s = self.section
+        U = torch.as_tensor(self.U, dtype=u.dtype, device=u.device)
+        vy = U + u - p_dot
+        vz = w - h_dot - s.R0 * theta_dot
+        q = 0.5 * s.rho * (vy * vy + vz * vz)
+        phi = torch.atan2(vz, vy)
+        alpha = phi - theta
+        cd, cl, cm = self._coefficients(alpha)
+        cphi, sphi = torch.cos(phi), torch.sin(phi)
+        fy = q * (s.L_D * cd * cphi - s.L_L * cl * sphi)
+        fz = q * (s.L_D * cd * sphi + s.L_L * cl * cphi)
+        mx = -q * s.L_M**2 * cm
+        if not self.include_mean:
+            z = torch.zeros((), dtype=u.dtype, device=u.device)
+            q0 = 0.5 * s.rho * U * U
+            cd0, cl0, cm0 = self._coefficients(z.expand_as(U) if U.ndim else z)
+            fy = fy - q0 * s.L_D * cd0
+            fz = fz - q0 * s.L_L * cl0
+            mx = mx + q0 * s.L_M**2 * cm0
+        return fy, fz, mx
+
+    def modal_forces(
+        self, modal, q: torch.Tensor, q_dot: torch.Tensor, u: torch.Tensor, w: torch.Tensor
+    ) -> torch.Tensor:
+        """Modal force Σ_i ℓ_i φ_n(x_i)·F(x_i) for modal state (q, q̇) (batch, n_modes) and
+        turbulence (batch, n_pts); returns (batch, n_modes)."""
+        phi = torch.as_tensor(
+            np.array(modal.shapes), dtype=q.dtype, device=q.device
+        )  # (n_pts, 3, n_modes)
+        disp = torch.einsum("icn,bn->bci", phi, q)
+        vel = torch.einsum("icn,bn->bci", phi, q_dot)
+        f = self.forces(u, w, disp[:, 0], disp[:, 1], disp[:, 2], vel[:, 0], vel[:, 1], vel[:, 2])
+        trib = torch.as_tensor(np.array(modal.tributary_lengths), dtype=q.dtype, device=q.device)
+        return torch.einsum("bci,icn,i->bn", torch.stack(f, dim=1), phi, trib)
+
+    def linearise(self, modal, *, discretisation: str = "lumped") -> LinearSelfExcited:
+        """The lumped (or consistent) quasi-steady LinearSelfExcited at the deck's mean speed
+        (a scalar U is required)."""
+        if np.ndim(self.U):
+            raise ConfigurationError("linearise: expected a scalar U, got one per load point")
+        sec = self.section
+        if self.coefficients == "table":
+            # slopes of the table at α = 0 (central difference of the linear interpolant)
+            t = sec.table
+            a = torch.tensor([-1e-7, 0.0, 1e-7], dtype=torch.float64)
+            cd, cl, cm = (c.numpy() for c in t(a))
+            sec = sec.with_(
+                C_D=cd[1],
+                C_L=cl[1],
+                C_M=cm[1],
+                dC_D=(cd[2] - cd[0]) / 2e-7,
+                dC_L=(cl[2] - cl[0]) / 2e-7,
+                dC_M=(cm[2] - cm[0]) / 2e-7,
+            )
+        return build_quasi_steady(modal, sec, self.U, discretisation=discretisation)
