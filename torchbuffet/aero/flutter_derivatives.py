@@ -424,19 +424,27 @@ class TabulatedFlutterDerivatives(FlutterDerivatives):
         return float(v[0]), float(v[-1])
 
     def value(self, name: str, K) -> np.ndarray:
-        n = canonical_name(name)
         k = _reduced_frequency(K)
+        return self._value_at(canonical_name(name), 2 * np.pi / k)
+
+    def at_reduced_velocity(self, name: str, V) -> np.ndarray:
+        # Interpolated in V directly, so that a table node returns its printed value exactly.
+        v = np.atleast_1d(np.asarray(V, dtype=float))
+        if np.any(~np.isfinite(v)) or np.any(v <= 0):
+            raise ConfigurationError(expected_given("V = U/(fB) [-]", "finite values > 0", V))
+        return self._value_at(canonical_name(name), v)
+
+    def _value_at(self, n: str, v: np.ndarray) -> np.ndarray:
         if n in self.tables:
-            return self._interp(n, k)
+            return self._interp(n, v)
         if n in ("H4", "A4") and self.h4_a4 == "minus_k_h2":
             partner = "H2" if n == "H4" else "A2"
             if partner in self.tables:
-                return -k * self._interp(partner, k)  # ERRATA 11 option (thesis Eq. 6.2)
-        return np.zeros_like(k)
+                return -(2 * np.pi / v) * self._interp(partner, v)  # ERRATA 11 option (Eq. 6.2)
+        return np.zeros_like(v)
 
-    def _interp(self, n: str, k: np.ndarray) -> np.ndarray:
+    def _interp(self, n: str, v: np.ndarray) -> np.ndarray:
         v_tab, x_tab = self.tables[n]
-        v = 2 * np.pi / k
         out_lo, out_hi = v < v_tab[0], v > v_tab[-1]
         if np.any(out_lo | out_hi):
             msg = (
@@ -448,14 +456,13 @@ class TabulatedFlutterDerivatives(FlutterDerivatives):
             warnings.warn(
                 msg + f"; extrapolated with policy {self.extrapolation!r}",
                 ExtrapolationWarning,
-                stacklevel=3,
+                stacklevel=4,
             )
         x = np.interp(v, v_tab, x_tab)
         if self.extrapolation == "scaled":
             p = _POWER[n]
             for mask, end in ((out_lo, 0), (out_hi, -1)):
-                k_end = 2 * np.pi / v_tab[end]
-                x[mask] = x_tab[end] * (k_end / k[mask]) ** p
+                x[mask] = x_tab[end] * (v[mask] / v_tab[end]) ** p  # (K_end / K)^p
         return x
 
     def samples(self, pair: str):

@@ -291,12 +291,26 @@ def _design(K_re, K_im, d, apparent_mass):
 
 
 class _PairData:
-    def __init__(self, pair, K_re, q_re, K_im, q_im):
+    def __init__(self, pair, K_re, q_re, K_im, q_im, weighting):
         self.pair = pair
         self.K_re, self.q_re, self.K_im, self.q_im = K_re, q_re, K_im, q_im
         self.y = np.concatenate([q_re, q_im])
         scale = np.max(np.abs(self.y)) if self.y.size else 0.0
         self.scale = scale if scale > 0 else 1.0
+        # Row weights: "balanced" scales the real and imaginary parts each by its own largest
+        # |value| so a small damping-type derivative (e.g. A2*) is not swamped by a large
+        # stiffness-type one (A3*); a part that is identically zero (H4* = 0 assumed) takes the
+        # other part's scale.
+        if weighting == "balanced":
+            s_re = np.max(np.abs(q_re)) if q_re.size else 0.0
+            s_im = np.max(np.abs(q_im)) if q_im.size else 0.0
+            s_re = s_re if s_re > 0 else (s_im if s_im > 0 else 1.0)
+            s_im = s_im if s_im > 0 else s_re
+            self.w = np.concatenate(
+                [np.full(q_re.size, self.scale / s_re), np.full(q_im.size, self.scale / s_im)]
+            )
+        else:
+            self.w = np.ones(self.y.size)
 
 
 def _solve(data: Sequence[_PairData], d, apparent_mass, ridge, weighted):
@@ -308,8 +322,8 @@ def _solve(data: Sequence[_PairData], d, apparent_mass, ridge, weighted):
         w = 1.0 / pdat.scale if weighted else 1.0
         pen = np.zeros((n, a.shape[1]))
         pen[:, 2 : 2 + n] = np.sqrt(ridge * pdat.y.size) * np.eye(n)
-        lhs = np.vstack([a * w, pen * w])
-        rhs = np.concatenate([pdat.y * w, np.zeros(n)])
+        lhs = np.vstack([a * (w * pdat.w)[:, None], pen * w])
+        rhs = np.concatenate([pdat.y * w * pdat.w, np.zeros(n)])
         c, *_ = np.linalg.lstsq(lhs, rhs, rcond=None)
         coefs.append(c)
         res.append(lhs @ c - rhs)
@@ -360,6 +374,7 @@ def fit_rational(
     d_bounds: tuple[float, float] | None = None,
     ridge: float | None = None,
     n_grid: int = 24,
+    weighting: str = "balanced",
     on_lower_bound: str = "error",
 ) -> RationalApproximation:
     """Fit Q(K) = C1 + C2 iK + Σ C_k iK/(iK + d_k) [+ C_m (iK)²] to each pair (module docstring).
@@ -389,6 +404,10 @@ def fit_rational(
         without regularisation.
     n_grid : int
         Number of grid values of d for the start. Default 24.
+    weighting : {"balanced", "uniform"}
+        Least-squares weights in Q: "balanced" (default) scales the real and the imaginary part
+        of each pair by its own largest |value|, so that a small damping derivative such as A2*
+        is fitted as carefully as the large A3*; "uniform" fits Q itself.
     on_lower_bound : {"error", "warn"}
         A d_k ending on d_lo: raise :class:`~torchbuffet.errors.FitError` (default) or warn.
 
@@ -406,6 +425,8 @@ def fit_rational(
     if isinstance(n_lags, bool) or int(n_lags) != n_lags or n_lags < 0:
         raise ConfigurationError(expected_given("n_lags", "an integer >= 0", n_lags))
     n_lags = int(n_lags)
+    if weighting not in ("balanced", "uniform"):
+        raise ConfigurationError(expected_given("weighting", "'balanced' or 'uniform'", weighting))
     if poles not in ("per_pair", "shared"):
         raise ConfigurationError(expected_given("poles", "'per_pair' or 'shared'", poles))
     if on_lower_bound not in ("error", "warn"):
@@ -432,10 +453,10 @@ def fit_rational(
             s = derivatives.samples(p)
             if s is None or s[0].size + s[2].size == 0:
                 raise FitError(f"pair {p!r}: no data in {derivatives.summary()}")
-            data.append(_PairData(p, *s))
+            data.append(_PairData(p, *s, weighting))
         else:
             q = derivatives.pair_Q(p, k_grid)
-            data.append(_PairData(p, k_grid, q.real, k_grid, q.imag))
+            data.append(_PairData(p, k_grid, q.real, k_grid, q.imag, weighting))
     k_all = np.concatenate([np.concatenate([x.K_re, x.K_im]) for x in data])
     if d_bounds is None:
         d_bounds = (0.1 * k_all.min(), 10.0 * k_all.max())
@@ -480,6 +501,7 @@ def fit_rational(
         "poles": poles,
         "d_bounds": (lo, hi),
         "ridge": ridge,
+        "weighting": weighting,
     }
     return RationalApproximation(terms=terms, label=label, options=opts)
 
