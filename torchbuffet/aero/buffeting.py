@@ -325,7 +325,7 @@ class SearsFilter:
             r = (h - target) * w
             return np.concatenate([r.real, r.imag])
 
-        grid = np.geomspace(lo * 10, hi, 8)
+        grid = np.geomspace(lo * 10, hi, n + 3)
         best = None
         for poles in itertools.combinations(grid, n):
             p0 = np.concatenate([np.full(n, 0.9 / n), np.array(poles)])

@@ -1,0 +1,174 @@
+"""Buffeting loads and aerodynamic admittance."""
+
+import numpy as np
+import pytest
+import torch
+
+from torchbuffet.aero.buffeting import (
+    ADMITTANCE,
+    SearsFilter,
+    admittance,
+    buffeting_forces,
+    modal_buffeting_matrices,
+    modal_buffeting_transfer,
+    modal_mean_forces,
+    sears_function,
+)
+from torchbuffet.aero.section import SectionAero, buffeting_coefficient_matrix, mean_forces
+from torchbuffet.errors import ConfigurationError, ShapeError, UnknownNameError
+
+from .synthetic import sine_deck
+
+
+@pytest.mark.parametrize("name", ["unity", "sears", "liepmann", "davenport"])
+def test_every_admittance_is_one_at_zero_frequency_and_decreases(name):
+    chi = admittance(name)
+    f = np.array([0.0, 0.05, 0.2, 1.0])
+    a2 = chi.squared(f, 30.0, 32.0)
+    assert a2[0] == pytest.approx(1.0)
+    if name != "unity":
+        assert np.all(np.diff(a2) < 0)
+    np.testing.assert_allclose(np.abs(chi(f, 30.0, 32.0)) ** 2, a2, rtol=1e-12)
+
+
+def test_sears_limits_and_liepmann_approximation():
+    # |S|² -> 1/(2πk) for k -> ∞ (Sears 1941); Liepmann's 1/(1 + 2πk) shares the asymptote and
+    # is known to stay within about 15 % of |S|² (largest near k = 0.25).
+    k = np.array([50.0, 200.0])
+    np.testing.assert_allclose(np.abs(sears_function(k)) ** 2 * 2 * np.pi * k, 1.0, rtol=0.02)
+    kk = np.linspace(0, 10, 200)
+    rel = (
+        np.abs(1 / (1 + 2 * np.pi * kk) - np.abs(sears_function(kk)) ** 2)
+        / np.abs(sears_function(kk)) ** 2
+    )
+    assert rel.max() < 0.15
+    assert rel[-1] < 0.02
+    # the leading-edge form has a bounded phase tending to -π/4
+    assert np.angle(sears_function(np.array([400.0]), reference="leading_edge"))[
+        0
+    ] == pytest.approx(-np.pi / 4, abs=0.01)
+
+
+def test_reduced_frequency_of_the_admittances():
+    # k = πfB/U for Sears and Liepmann; x = c fB/U for Davenport.
+    f, U, B = 0.3, 25.0, 32.0
+    k = np.pi * f * B / U
+    assert admittance("liepmann").squared(f, U, B) == pytest.approx(1 / (1 + 2 * np.pi * k))
+    x = 8.0 * f * B / U
+    assert admittance("davenport", decay=8.0).squared(f, U, B) == pytest.approx(
+        2 * (x - 1 + np.exp(-x)) / x**2
+    )
+    # the series branch joins the closed form continuously
+    d = admittance("davenport")
+    f_small = np.array([0.999e-3, 1.001e-3]) * U / (7.0 * B)
+    a = d.squared(f_small, U, B)
+    assert abs(a[0] - a[1]) < 1e-6
+    assert not admittance("liepmann").has_phase and admittance("sears").has_phase
+
+
+def test_user_callable_and_unknown_names():
+    chi = admittance(lambda f, U, B: 1 / (1 + 1j * f * B / U))
+    assert chi.squared(0.0, 10.0, 1.0) == pytest.approx(1.0)
+    with pytest.raises(UnknownNameError, match="sears"):
+        admittance("seers")
+    with pytest.raises(ConfigurationError, match="option"):
+        admittance("liepmann", decay=3)
+    assert set(ADMITTANCE) >= {"unity", "sears", "liepmann", "davenport"}
+
+
+def test_sears_filter_error_is_reported_and_small():
+    filt = SearsFilter.fit(3)
+    e = filt.error()
+    assert e["max_rel_error_chi2"] < 0.10 and e["max_rel_error_complex"] < 0.06
+    assert filt.transfer(0.0) == pytest.approx(1.0)
+
+
+def test_sears_filter_time_domain_matches_its_transfer_function():
+    # Given a sinusoidal gust, when filtered with the exact piecewise-linear update, then after
+    # the start-up transient the output is |H| sin(ωt + ∠H). Error budget: the transient decays
+    # like exp(-λ_min t) (we look after 8/λ_min, leaving < 3.4e-4 Σ|a_j|), and the linear
+    # interpolation of the input between samples errs by about (ωΔt)²/8 = 3e-4 at ωΔt = 0.05.
+    filt = SearsFilter.fit(3)
+    U, B, f = 30.0, 32.0, 0.3
+    omega = 2 * np.pi * f
+    dt = 0.05 / omega
+    lam_min = filt.rates(U, B).min()
+    t = np.arange(0, 10 / lam_min, dt)
+    w = torch.tensor(np.sin(omega * t), dtype=torch.float64)[:, None]
+    y, state = filt.apply(w, dt, U, B)
+    h = filt.transfer(omega * (B / 2) / U)
+    expected = np.abs(h) * np.sin(omega * t + np.angle(h))
+    tail = t > 8 / lam_min
+    tol = np.exp(-8) * np.abs(filt.a).sum() + (omega * dt) ** 2 / 8
+    np.testing.assert_allclose(y.numpy()[tail, 0], expected[tail], atol=tol)
+    # chunking does not change the result
+    n = w.shape[0] // 2
+    y1, s1 = filt.apply(w[:n], dt, U, B)
+    y2, _ = filt.apply(w[n:], dt, U, B, state=s1, w_prev=w[n - 1])
+    np.testing.assert_allclose(torch.cat([y1, y2]).numpy(), y.numpy(), rtol=1e-12, atol=1e-14)
+    assert state.shape == (1, 3)
+
+
+def test_buffeting_forces_are_the_linear_combination():
+    s = SectionAero.qingzhou()
+    u = torch.tensor([[1.0, -2.0]], dtype=torch.float64)
+    w = torch.tensor([[0.5, 0.3]], dtype=torch.float64)
+    fy, fz, mx = buffeting_forces(s, 30.0, u, w)
+    cb = buffeting_coefficient_matrix(s)
+    q = 0.5 * s.rho * 30.0
+    np.testing.assert_allclose(fz.numpy(), q * (cb[1, 0] * u + cb[1, 1] * w).numpy())
+    np.testing.assert_allclose(mx.numpy(), q * (cb[2, 0] * u + cb[2, 1] * w).numpy())
+    assert fy.shape == u.shape
+    with pytest.raises(ShapeError):
+        buffeting_forces(s, 30.0, u, w[:, :1])
+
+
+def test_modal_buffeting_matrices_project_point_forces():
+    # Given a uniform unit gust w, the modal force of a pure vertical sine mode is
+    # Σ ℓ_i φ(x_i) ½ρU C_b[z, w]; with G_u, G_w it equals Φᵀ(ℓ F_b).
+    s = SectionAero.qingzhou()
+    m = sine_deck(n_pts=21)
+    U = 32.0
+    g_u, g_w = modal_buffeting_matrices(s, m, U)
+    assert g_u.shape == (m.n_modes, m.n_pts)
+    rng = np.random.default_rng(0)
+    u, w = rng.normal(size=m.n_pts), rng.normal(size=m.n_pts)
+    fy, fz, mx = (
+        t.numpy()
+        for t in buffeting_forces(
+            s, U, torch.tensor(u, dtype=torch.float64), torch.tensor(w, dtype=torch.float64)
+        )
+    )
+    f_pts = np.stack([fy, fz, mx], axis=1)  # (n_pts, 3)
+    direct = np.einsum("i,irn,ir->n", m.tributary_lengths, m.shapes, f_pts)
+    np.testing.assert_allclose(g_u @ u + g_w @ w, direct, rtol=1e-12)
+    # per-point speeds enter linearly
+    g_u2, _ = modal_buffeting_matrices(s, m, np.full(m.n_pts, 2 * U))
+    np.testing.assert_allclose(g_u2, 2 * g_u)
+
+
+def test_frequency_dependent_matrices_with_admittance():
+    s = SectionAero.qingzhou()
+    m = sine_deck(n_pts=11)
+    U = 30.0
+    f = np.array([0.0, 0.1, 0.5])
+    g_u, g_w = modal_buffeting_matrices(s, m, U)
+    t_u, t_w = modal_buffeting_transfer(s, m, U, f)
+    np.testing.assert_allclose(t_u, np.broadcast_to(g_u, t_u.shape))
+    su, sw = modal_buffeting_transfer(s, m, U, f, admittance_spec="sears")
+    chi = admittance("sears")(f, U, s.B)
+    np.testing.assert_allclose(sw, chi[:, None, None] * g_w, rtol=1e-12)
+    # per-entry admittances: only the lift from w filtered
+    pu, pw = modal_buffeting_transfer(s, m, U, f, admittance_spec={"Lw": "liepmann"})
+    np.testing.assert_allclose(pu, t_u)
+    with pytest.raises(ConfigurationError, match="admittance keys"):
+        modal_buffeting_transfer(s, m, U, f, admittance_spec={"Lv": "sears"})
+
+
+def test_modal_mean_forces():
+    s = SectionAero.qingzhou()
+    m = sine_deck(n_pts=21)
+    fm = modal_mean_forces(s, m, 30.0)
+    fbar = mean_forces(s, 30.0)
+    expected = np.einsum("i,irn,r->n", m.tributary_lengths, m.shapes, fbar)
+    np.testing.assert_allclose(fm, expected)
