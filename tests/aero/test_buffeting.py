@@ -155,12 +155,23 @@ def test_frequency_dependent_matrices_with_admittance():
     g_u, g_w = modal_buffeting_matrices(s, m, U)
     t_u, t_w = modal_buffeting_transfer(s, m, U, f)
     np.testing.assert_allclose(t_u, np.broadcast_to(g_u, t_u.shape))
+    np.testing.assert_allclose(t_w, np.broadcast_to(g_w, t_w.shape))
     su, sw = modal_buffeting_transfer(s, m, U, f, admittance_spec="sears")
     chi = admittance("sears")(f, U, s.B)
     np.testing.assert_allclose(sw, chi[:, None, None] * g_w, rtol=1e-12)
+    np.testing.assert_allclose(su, chi[:, None, None] * g_u, rtol=1e-12)
     # per-entry admittances: only the lift from w filtered
     pu, pw = modal_buffeting_transfer(s, m, U, f, admittance_spec={"Lw": "liepmann"})
     np.testing.assert_allclose(pu, t_u)
+    chi_l = np.sqrt(admittance("liepmann").squared(f, U, s.B))
+    lift_w = (
+        np.einsum("i,in->ni", m.tributary_lengths, m.phi_h)
+        * 0.5
+        * s.rho
+        * U
+        * s.buffeting_matrix()[1, 1]
+    )
+    np.testing.assert_allclose(pw, g_w + (chi_l[:, None, None] - 1) * lift_w, rtol=1e-12)
     with pytest.raises(ConfigurationError, match="admittance keys"):
         modal_buffeting_transfer(s, m, U, f, admittance_spec={"Lv": "sears"})
 
