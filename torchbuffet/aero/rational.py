@@ -297,18 +297,19 @@ class _PairData:
         self.y = np.concatenate([q_re, q_im])
         scale = np.max(np.abs(self.y)) if self.y.size else 0.0
         self.scale = scale if scale > 0 else 1.0
-        # Row weights: "balanced" scales the real and imaginary parts each by its own largest
-        # |value| so a small damping-type derivative (e.g. A2*) is not swamped by a large
-        # stiffness-type one (A3*); a part that is identically zero (H4* = 0 assumed) takes the
-        # other part's scale.
-        if weighting == "balanced":
-            s_re = np.max(np.abs(q_re)) if q_re.size else 0.0
-            s_im = np.max(np.abs(q_im)) if q_im.size else 0.0
+        # Row weights. "balanced" scales the real and the imaginary part each by its own largest
+        # |Q| so a small damping-type part (K² A2*) is not swamped by a large stiffness-type one
+        # (K² A3*); "derivative" does the same for X* = Q/K² (the thesis's least squares on
+        # Eq. 5.19 itself). A part that is identically zero (H4* = 0 assumed) takes the other
+        # part's scale.
+        if weighting in ("balanced", "derivative"):
+            p_re = K_re**-2.0 if weighting == "derivative" else np.ones(K_re.size)
+            p_im = K_im**-2.0 if weighting == "derivative" else np.ones(K_im.size)
+            s_re = np.max(np.abs(q_re * p_re)) if q_re.size else 0.0
+            s_im = np.max(np.abs(q_im * p_im)) if q_im.size else 0.0
             s_re = s_re if s_re > 0 else (s_im if s_im > 0 else 1.0)
             s_im = s_im if s_im > 0 else s_re
-            self.w = np.concatenate(
-                [np.full(q_re.size, self.scale / s_re), np.full(q_im.size, self.scale / s_im)]
-            )
+            self.w = self.scale * np.concatenate([p_re / s_re, p_im / s_im])
         else:
             self.w = np.ones(self.y.size)
 
@@ -374,7 +375,7 @@ def fit_rational(
     d_bounds: tuple[float, float] | None = None,
     ridge: float | None = None,
     n_grid: int = 24,
-    weighting: str = "balanced",
+    weighting: str | None = None,
     on_lower_bound: str = "error",
 ) -> RationalApproximation:
     """Fit Q(K) = C1 + C2 iK + Σ C_k iK/(iK + d_k) [+ C_m (iK)²] to each pair (module docstring).
@@ -404,10 +405,14 @@ def fit_rational(
         without regularisation.
     n_grid : int
         Number of grid values of d for the start. Default 24.
-    weighting : {"balanced", "uniform"}
-        Least-squares weights in Q: "balanced" (default) scales the real and the imaginary part
-        of each pair by its own largest |value|, so that a small damping derivative such as A2*
-        is fitted as carefully as the large A3*; "uniform" fits Q itself.
+    weighting : {"derivative", "balanced", "uniform"}, optional
+        Least-squares weights. "derivative" fits the derivatives X* = Q/K² themselves (the
+        thesis's least squares on Eq. 5.19), each part (real, imaginary) scaled by its largest
+        |value| so that a small damping derivative such as A2* counts as much as the large A3*;
+        "balanced" does the same scaling on Q; "uniform" fits Q itself. Default "derivative" for
+        tabulated data (the derivatives are what was measured) and "uniform" for analytic sources
+        on a K band (there the derivatives grow like 1/K² at low K and Q is the meaningful
+        quantity).
     on_lower_bound : {"error", "warn"}
         A d_k ending on d_lo: raise :class:`~torchbuffet.errors.FitError` (default) or warn.
 
@@ -425,8 +430,10 @@ def fit_rational(
     if isinstance(n_lags, bool) or int(n_lags) != n_lags or n_lags < 0:
         raise ConfigurationError(expected_given("n_lags", "an integer >= 0", n_lags))
     n_lags = int(n_lags)
-    if weighting not in ("balanced", "uniform"):
-        raise ConfigurationError(expected_given("weighting", "'balanced' or 'uniform'", weighting))
+    if weighting not in (None, "balanced", "derivative", "uniform"):
+        raise ConfigurationError(
+            expected_given("weighting", "'derivative', 'balanced' or 'uniform'", weighting)
+        )
     if poles not in ("per_pair", "shared"):
         raise ConfigurationError(expected_given("poles", "'per_pair' or 'shared'", poles))
     if on_lower_bound not in ("error", "warn"):
@@ -443,6 +450,8 @@ def fit_rational(
         )
     if ridge is None:
         ridge = 1e-4 if tabulated else 0.0
+    if weighting is None:
+        weighting = "derivative" if tabulated else "uniform"
     if not np.isfinite(ridge) or ridge < 0:
         raise ConfigurationError(expected_given("ridge", "a finite value >= 0", ridge))
     if not tabulated:
