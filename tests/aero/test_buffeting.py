@@ -74,6 +74,9 @@ def test_user_callable_and_unknown_names():
     with pytest.raises(ConfigurationError, match="option"):
         admittance("liepmann", decay=3)
     assert set(ADMITTANCE) >= {"unity", "sears", "liepmann", "davenport"}
+    from torchbuffet.aero.buffeting import DavenportAdmittance
+
+    assert admittance(DavenportAdmittance, decay=8.0).decay == 8.0
 
 
 def test_sears_filter_error_is_reported_and_small():
@@ -81,6 +84,11 @@ def test_sears_filter_error_is_reported_and_small():
     e = filt.error()
     assert e["max_rel_error_chi2"] < 0.10 and e["max_rel_error_complex"] < 0.06
     assert filt.transfer(0.0) == pytest.approx(1.0)
+    # the state-space form has the same transfer function: c (iω - A)⁻¹ b + d
+    a_m, b_v, c_v, d = filt.state_space(30.0, 32.0)
+    omega = 0.7
+    h = c_v @ np.linalg.solve(1j * omega * np.eye(3) - a_m, b_v) + d
+    assert h == pytest.approx(filt.transfer(omega * 16.0 / 30.0))
 
 
 def test_sears_filter_time_domain_matches_its_transfer_function():

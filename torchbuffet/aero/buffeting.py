@@ -248,6 +248,8 @@ def admittance(spec="unity", **options):
             raise ConfigurationError(
                 f"admittance {spec!r}: bad option(s) {options}: {exc}"
             ) from exc
+    if isinstance(spec, type) and hasattr(spec, "squared"):
+        return spec(**options)
     if options:
         raise ConfigurationError(f"admittance options {sorted(options)} given with a non-name spec")
     if hasattr(spec, "squared") and callable(spec):
@@ -374,6 +376,14 @@ class SearsFilter:
     def rates(self, U: float, B: float) -> np.ndarray:
         """[1/s] λ_j = β_j U / (B/2), shape (n_poles,)."""
         return self.beta * positive("U [m/s]", U) / (positive("B [m]", B) / 2)
+
+    def state_space(self, U: float, B: float):
+        """Continuous state-space form (A, b, c, d): ż = A z + b w, y = c·z + d w.
+
+        A = -diag(λ) [1/s], b = λ, c = a, d = a0; shapes (n, n), (n,), (n,), scalar.
+        """
+        lam = self.rates(U, B)
+        return -np.diag(lam), lam.copy(), self.a.copy(), self.a0
 
     def apply(
         self,
