@@ -160,7 +160,9 @@ def _sine_vertical_model(freq_hz: float, length: float = 605.0, n_pts: int = 61)
     )
 
 
-def damping_table(modal, section, rfa, fd, mode: int) -> dict:
+def damping_table(modal, section, rfa, fd, mode: int, *, eigen: bool = False) -> dict:
+    """ζ_ae of ``mode`` per model and speed: the diagonal estimate -Im Q_nn(ω_n)/(2 m_n ω_n²), and
+    with ``eigen`` also the coupled eigenvalue damping of the QS and rational operators."""
     models = {}
     cons = "consistent" if modal.rotations is not None else "lumped"
     for U in SPEEDS:
@@ -180,6 +182,10 @@ def damping_table(modal, section, rfa, fd, mode: int) -> dict:
             for name, op in ops.items():
                 z = float(aerodynamic_damping_ratio(op, modal, mode)[0])
                 models.setdefault(name, []).append(z)
+        if eigen:
+            for name in (f"quasi_steady_{cons}", "rational"):
+                z = float(aerodynamic_damping_ratio(ops[name], modal, mode, method="eigen")[0])
+                models.setdefault(f"{name}_eigen", []).append(z)
     return models
 
 
@@ -214,9 +220,31 @@ def qingzhou_damping(section, rfa, fd) -> dict:
         available=True,
         mode_index=mode,
         frequency_hz=float(modal.frequencies[mode]),
-        zeta_ae=damping_table(modal, section, rfa, fd, mode),
+        zeta_ae=damping_table(modal, section, rfa, fd, mode, eigen=True),
         structural_damping_ratio=float(modal.damping_ratios[mode]),
     )
+    if modal.rotations is not None:  # consistent (Matrix27) vs lumped (tributary) operators
+        a = build_self_excited("quasi_steady", modal, section, 42.0, discretisation="consistent")
+        b = build_self_excited("quasi_steady", modal, section, 42.0, discretisation="lumped")
+        firsts = {
+            t: modal.mode_types.index(t)
+            for t in ("vertical", "lateral", "torsional")
+            if t in modal.mode_types
+        }
+        out["qs_consistent_vs_lumped_at_42"] = {
+            "note": "max |consistent - lumped| / max |lumped| over the modal matrices; large "
+            "values come from local modes whose shapes the load-point spacing does not resolve",
+            "damping_rel_diff": float(
+                np.abs(a.damping - b.damping).max() / np.abs(b.damping).max()
+            ),
+            "stiffness_rel_diff": float(
+                np.abs(a.stiffness - b.stiffness).max() / np.abs(b.stiffness).max()
+            ),
+            "first_modes_diagonal_damping_rel_diff": {
+                t: float(abs(a.damping[i, i] - b.damping[i, i]) / abs(b.damping[i, i]))
+                for t, i in firsts.items()
+            },
+        }
     # What the modified Rayleigh damping (5.15) amounts to: it cancels exactly; without it
     # (BETAD on K - K_ae) the extra damping ratio is -β K_ae,nn/(2 m_n ω_n).
     tors = [i for i, t in enumerate(modal.mode_types) if t == "torsional"]
