@@ -539,6 +539,11 @@ def qingzhou_flutter_derivatives(
     U/(fB) = 5.60509 after the one at 5.6092 (A1*, H1*); the rows are sorted by reduced velocity
     here and both points are kept, so every published value is reproduced at its own U/(fB).
 
+    Each derivative keeps its own U/(fB) axis. Those of H1* and A1* are consistently about 2.2
+    times those of H2*, H3*, A2*, A3* at the same test speeds, which suggests (the thesis does not
+    say) that the heave derivatives were reduced with the heave frequency and the others with the
+    torsional one; either way K = ωB/U of a derivative is 2π over its own tabulated U/(fB).
+
     Parameters
     ----------
     angle_deg : {-3, 0, 3}

@@ -38,6 +38,7 @@ import itertools
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from math import comb
 from types import MappingProxyType
 
 import numpy as np
@@ -340,7 +341,7 @@ def _fit_poles(data, n_lag, bounds, apparent_mass, ridge, n_grid, weighted):
     def cost(d):
         return float(np.sum(_solve(data, d, apparent_mass, ridge, weighted)[1] ** 2))
 
-    if len(grid) >= n_lag and _n_comb(len(grid), n_lag) <= 20000:
+    if len(grid) >= n_lag and comb(len(grid), n_lag) <= 20000:
         start = min(itertools.combinations(grid, n_lag), key=cost)
     else:  # greedy: add one lag at a time on the grid
         chosen: list[float] = []
@@ -356,12 +357,6 @@ def _fit_poles(data, n_lag, bounds, apparent_mass, ridge, n_grid, weighted):
         method="trf",
     )
     return np.sort(sol.x)
-
-
-def _n_comb(n, k):
-    from math import comb
-
-    return comb(n, k)
 
 
 def fit_rational(
@@ -430,6 +425,10 @@ def fit_rational(
     if isinstance(n_lags, bool) or int(n_lags) != n_lags or n_lags < 0:
         raise ConfigurationError(expected_given("n_lags", "an integer >= 0", n_lags))
     n_lags = int(n_lags)
+    if isinstance(n_grid, bool) or int(n_grid) != n_grid or n_grid < max(n_lags, 1):
+        raise ConfigurationError(
+            expected_given("n_grid", f"an integer >= n_lags ({n_lags})", n_grid)
+        )
     if weighting not in (None, "balanced", "derivative", "uniform"):
         raise ConfigurationError(
             expected_given("weighting", "'derivative', 'balanced' or 'uniform'", weighting)
