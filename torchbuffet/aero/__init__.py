@@ -19,7 +19,14 @@ self_excited         :class:`LinearSelfExcited`, ``SELF_EXCITED`` (none, quasi_s
 Sign conventions are those of the package docstring (ARCHITECTURE.md).
 """
 
-from .buffeting import ADMITTANCE, SearsFilter, admittance, modal_buffeting_matrices
+from .buffeting import (
+    ADMITTANCE,
+    SearsFilter,
+    admittance,
+    buffeting_forces,
+    modal_buffeting_matrices,
+    modal_buffeting_transfer,
+)
 from .flutter_derivatives import (
     FlutterDerivatives,
     QuasiSteadyFlutterDerivatives,
@@ -28,7 +35,13 @@ from .flutter_derivatives import (
     qingzhou_flutter_derivatives,
 )
 from .rational import RationalApproximation, fit_rational, thesis_published_rfa
-from .section import SectionAero, StaticCoefficientTable, mean_forces
+from .section import (
+    SectionAero,
+    StaticCoefficientTable,
+    buffeting_coefficient_matrix,
+    mean_forces,
+    quasi_steady_matrices,
+)
 from .self_excited import (
     SELF_EXCITED,
     LinearSelfExcited,
@@ -53,11 +66,15 @@ __all__ = [
     "TheodorsenFlutterDerivatives",
     "admittance",
     "aerodynamic_damping_ratio",
+    "buffeting_coefficient_matrix",
+    "buffeting_forces",
     "build_self_excited",
     "fit_rational",
     "frequency_domain_operator",
     "mean_forces",
     "modal_buffeting_matrices",
+    "modal_buffeting_transfer",
     "qingzhou_flutter_derivatives",
+    "quasi_steady_matrices",
     "thesis_published_rfa",
 ]
