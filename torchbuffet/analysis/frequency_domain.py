@@ -39,13 +39,17 @@ Frequency grid
 --------------
 Integrals run over a band [f_lo, f_hi] (``f_hi = inf`` is allowed: the tail is mapped by
 f = f_top / s, s ∈ (0, 1]). The grid is composite Gauss–Legendre (``n_gauss`` nodes per panel)
-on panels that are geometric around each aeroelastic peak — breakpoints at f_j ± γ_j 4^k with
-half-power half-width γ_j = ζ_j f_j, from the complex eigenvalues of the coupled system
-(:func:`~torchbuffet.analysis.flutter.aeroelastic_modes`) — merged with a log-spaced base grid.
-A panel's Lorentzian-like integrand is then integrated to ~1e-8 by eight nodes. The error is
+on panels that are geometric around each aeroelastic peak — breakpoints at f_j ± γ_j 4^k out to
+±f_j/2, with half-power half-width γ_j = ζ_j f_j from the complex eigenvalues of the coupled
+system (:func:`~torchbuffet.analysis.flutter.aeroelastic_modes`) — merged with a log-spaced base
+grid of four panels per decade. In the variable x = (f - f_j)/γ_j a resonance is the Lorentzian
+1/(1 + x²) on panels [4^k, 4^(k+1)], whose poles x = ±i stay well outside the Bernstein ellipse
+of each panel, so six Gauss nodes on each half-panel integrate it to ~1e-6 before any
+refinement. The error is
 estimated by bisection: every panel's n-point result is compared with the sum over its two
 halves; panels with the largest estimates are split until the estimate, normalised entry by
-entry by sqrt(Σ_mm Σ_nn) of the total and of the background covariance, is below ``rtol``.
+entry by sqrt(Σ_mm Σ_nn) of the response covariance and of the load covariance, is below
+``rtol``; the background estimate follows from the load's through |H₀| E |H₀|ᵀ.
 Each estimate is that of the coarser (parent) panel, so the reported ``error_estimate`` bounds
 the error of the finer result conservatively when the rule is in its asymptotic range. Band
 truncation is not part of the estimate.
@@ -73,6 +77,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import torch
 
 from .._checks import finite_array, positive_int
 from ..errors import (
@@ -99,13 +104,19 @@ _COMPONENTS = {"p": 0, "lateral": 0, "h": 1, "vertical": 1, "theta": 2, "torsion
 _COMPONENT_NAMES = ("p", "h", "theta")
 _COMPONENT_UNITS = ("m", "m", "rad")
 #: Frequencies per batch of the frequency-response solves (memory ~ batch · n_modes² · 16 B).
-_BATCH = 2048
+_BATCH = 256
 
 
 def _complex_dtype(dtype) -> np.dtype:
-    dt = np.dtype(dtype)
+    try:
+        dt = np.dtype(dtype)
+    except TypeError:
+        dt = None
     if dt not in (np.float32, np.float64):
-        raise ConfigurationError(expected_given("dtype", "numpy.float32 or numpy.float64", dtype))
+        # str(): errors._short cannot summarise numpy type objects (their .shape is a descriptor)
+        raise ConfigurationError(
+            expected_given("dtype", "numpy.float32 or numpy.float64", str(dtype))
+        )
     return np.dtype(np.complex64 if dt == np.float32 else np.complex128)
 
 
@@ -221,7 +232,7 @@ class WindModalLoad:
     S_ww: Any = None
     G_w: Any = None
     f: Any = None
-    max_chunk_bytes: int = 1 << 26
+    max_chunk_bytes: int = 1 << 22
     _table: TabulatedModalLoad | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -235,7 +246,8 @@ class WindModalLoad:
             )
         positive_int("max_chunk_bytes", self.max_chunk_bytes)
         pairs = self._pairs()
-        tabulated = any(not callable(x) for pair in pairs for x in pair)
+        # Arrays with a leading length-1 axis are frequency-independent, not tabulated.
+        tabulated = any(not callable(x) and np.shape(x)[:1] != (1,) for pair in pairs for x in pair)
         if self.f is not None:
             f = finite_array("f [Hz]", self.f, ndim=1)
             object.__setattr__(self, "f", f)
@@ -364,20 +376,29 @@ def frequency_response(
     m, c, k = _structural_matrices(structure)
     w = finite_array("omega [rad/s]", np.atleast_1d(omega), ndim=1)
     transfer = _as_transfer(self_excited, k.shape[0])
-    eye = np.eye(k.shape[0], dtype=cd)
     out = np.empty((w.size, *k.shape), dtype=cd)
     for s in range(0, w.size, _BATCH):
         sl = slice(s, s + _BATCH)
         z = _impedance(w[sl], m, c, k, transfer, cd)
-        out[sl] = np.linalg.solve(z, np.broadcast_to(eye, z.shape))
+        out[sl] = np.linalg.solve(z, np.broadcast_to(np.eye(k.shape[0], dtype=cd), z.shape))
     return out
 
 
-def _response_psd(z: np.ndarray, s_ff: np.ndarray) -> np.ndarray:
+def _response_psd(z: np.ndarray, s_ff: np.ndarray, backend: str = "numpy") -> np.ndarray:
     """H S Hᴴ from the impedance Z = H⁻¹ by two solves (no explicit inverse):
-    X = Z⁻¹ S = H S, and Z⁻¹ Xᴴ = H S Hᴴ since S is Hermitian."""
-    x = np.linalg.solve(z, s_ff)
-    sq = np.linalg.solve(z, np.conj(np.swapaxes(x, -1, -2)))
+    X = Z⁻¹ S = H S, and Z⁻¹ Xᴴ = H S Hᴴ since S is Hermitian.
+
+    ``backend="torch"`` factorises once (batched LU) and solves twice; single-threaded it is
+    about twice as fast as numpy on stacks of small complex matrices, but torch's intra-op
+    thread pool degrades badly when the cores are oversubscribed, so numpy is the default.
+    """
+    if backend == "torch":
+        lu, piv = torch.linalg.lu_factor(torch.from_numpy(np.ascontiguousarray(z)))
+        x = torch.linalg.lu_solve(lu, piv, torch.from_numpy(np.ascontiguousarray(s_ff)))
+        sq = torch.linalg.lu_solve(lu, piv, x.conj().transpose(-1, -2)).numpy()
+    else:
+        x = np.linalg.solve(z, s_ff)
+        sq = np.linalg.solve(z, np.conj(np.swapaxes(x, -1, -2)))
     return 0.5 * (sq + np.conj(np.swapaxes(sq, -1, -2)))
 
 
@@ -541,10 +562,10 @@ class _Quadrature:
                     name: np.concatenate([v[keep], new[key][name]])
                     for name, v in leaves[key].items()
                 }
-        return leaves, total, estimate, per_name, converged
+        return leaves, total, err_tot, estimate, per_name, converged
 
 
-def _breakpoints(f_lo, f_top, peaks, *, per_decade: int = 8, ratio: float = 4.0):
+def _breakpoints(f_lo, f_top, peaks, *, per_decade: int = 4, ratio: float = 4.0):
     """Panel breakpoints in [f_lo, f_top]: log-spaced base plus geometric clusters at peaks."""
     fp = np.array([p[0] for p in peaks if p[0] > 0], dtype=float)
     ref_low = float(np.min(fp)) if fp.size else f_top / 100
@@ -604,7 +625,9 @@ class BuffetingResponse:
         [-] estimated relative quadrature error (normalised by sqrt(Σ_mm Σ_nn)), the larger of
         the total and background estimates; see ``error_estimates``.
     error_estimates : mapping
-        ``{"total": ..., "background": ...}``.
+        ``{"total": ..., "background": ..., "load": ...}``: normalised estimates of the response
+        covariance, of the background covariance (bounded through |H₀| E |H₀|ᵀ from the
+        load-covariance error E) and of the load covariance ∫ Re S_QQ df.
     converged : bool
         Whether the requested tolerance was reached within ``max_nodes``.
     band : tuple of float
@@ -817,10 +840,11 @@ def buffeting_response(
     self_excited: Any = None,
     band: tuple[float, float] | None = None,
     rtol: float = 1e-4,
-    n_gauss: int = 8,
+    n_gauss: int = 6,
     peaks: Sequence[tuple[float, float]] | np.ndarray | None = None,
     background: bool = True,
     max_nodes: int = 100_000,
+    backend: str = "numpy",
     dtype=np.float64,
 ) -> BuffetingResponse:
     """Multimode buffeting response in the frequency domain, with full aerodynamic coupling.
@@ -854,6 +878,9 @@ def buffeting_response(
     max_nodes : int
         Upper bound of the number of quadrature nodes; if reached, a warning is issued and the
         result carries ``converged = False`` and its error estimate.
+    backend : {"numpy", "torch"}
+        Library for the batched complex solves (see :func:`_response_psd`); results agree to
+        round-off.
     dtype : numpy dtype
         float64 (default) or float32.
 
@@ -874,6 +901,8 @@ def buffeting_response(
     transfer = _as_transfer(self_excited, n)
     positive_int("n_gauss", n_gauss)
     positive_int("max_nodes", max_nodes)
+    if backend not in ("numpy", "torch"):
+        raise ConfigurationError(expected_given("backend", "'numpy' or 'torch'", backend))
     if not (np.isfinite(rtol) and rtol > 0):
         raise ConfigurationError(expected_given("rtol", "a finite value > 0", rtol))
     U = getattr(self_excited, "U", None)
@@ -915,20 +944,22 @@ def buffeting_response(
 
     def evaluate(f):
         out_q = np.empty((f.size, n, n), dtype=cd)
-        out_b = np.empty((f.size, n, n), dtype=rd) if background else None
+        out_f = np.empty((f.size, n, n), dtype=rd) if background else None
         out_l = np.empty((f.size, n), dtype=rd)
         for s in range(0, f.size, _BATCH):
             sl = slice(s, s + _BATCH)
-            s_ff = _call_load(load, f[sl], n).astype(cd)
+            s_ff = _call_load(load, f[sl], n).astype(cd, copy=False)
             z = _impedance(2 * np.pi * f[sl], m, c, k, transfer, cd)
-            out_q[sl] = _response_psd(z, s_ff)
+            out_q[sl] = _response_psd(z, s_ff, backend)
             if background:
-                out_b[sl] = h0 @ s_ff.real @ h0.T
+                out_f[sl] = s_ff.real
             out_l[sl] = np.real(np.diagonal(s_ff, axis1=-2, axis2=-1))
         stored = {"psd": out_q, "load": out_l}
         integrands = {"total": out_q.real}
         if background:
-            integrands["background"] = out_b
+            # Σ_B = H₀ (∫ Re S_QQ df) H₀ᵀ is linear in the load, so the load covariance is
+            # integrated and H₀ applied once at the end.
+            integrands["load"] = out_f
         return stored, integrands
 
     finite_peaks = [p[0] for p in peak_list if p[0] > 0]
@@ -945,7 +976,7 @@ def buffeting_response(
         tail = np.concatenate([tail, [True, True]])
 
     quad = _Quadrature(evaluate, n_gauss=n_gauss, f_top=f_top)
-    leaves, total, estimate, per_name, converged = quad.run(
+    leaves, total, err_abs, estimate, per_name, converged = quad.run(
         lo, hi, tail, rtol=rtol, max_nodes=max_nodes
     )
     if not converged:
@@ -956,11 +987,16 @@ def buffeting_response(
         )
     f = leaves["f"].ravel()
     order = np.argsort(f, kind="stable")
-    bg = (
-        0.5 * (total["background"] + total["background"].T)
-        if background
-        else np.full((n, n), np.nan)
-    )
+    estimates = {"total": per_name["total"]}
+    if background:
+        bg = h0 @ (0.5 * (total["load"] + total["load"].T)) @ h0.T
+        # entrywise |H₀| E |H₀|ᵀ bounds the error that the load-covariance error E causes
+        e_bg = np.abs(h0) @ err_abs["load"][0] @ np.abs(h0).T
+        estimates["background"] = float(_Quadrature.normalised({"b": e_bg[None]}, {"b": bg})[0])
+        estimates["load"] = per_name["load"]
+        estimate = max(estimate, estimates["background"])
+    else:
+        bg = np.full((n, n), np.nan)
     psd = leaves["stored"]["psd"].reshape(-1, n, n)[order]
     load_psd = leaves["stored"]["load"].reshape(-1, n)[order]
     return BuffetingResponse(
@@ -971,7 +1007,7 @@ def buffeting_response(
         covariance=0.5 * (total["total"] + total["total"].T),
         background_covariance=bg,
         error_estimate=estimate,
-        error_estimates=per_name,
+        error_estimates=estimates,
         converged=converged,
         band=(f_lo, f_hi),
         modes=modes,
