@@ -727,6 +727,16 @@ class BuffetingResponse:
         phi = self._shapes()[int(point), _component(component)]
         return np.real(np.einsum("m,fmn,n->f", phi, self.modal_psd, phi))
 
+    def physical_psd(self, points: Sequence[int] | None = None) -> np.ndarray:
+        """One-sided auto-PSDs of (p, h, θ) at the load points, shape (n_f, n_sel, 3).
+
+        Cost n_f · n_sel · 3 · n_modes²; select points for large models.
+        """
+        phi = self._shapes()
+        if points is not None:
+            phi = phi[np.asarray(points, dtype=int)]
+        return np.real(np.einsum("icm,fmn,icn->fic", phi, self.modal_psd, phi, optimize=True))
+
     def cross_psd(
         self, point_a: int, component_a: int | str, point_b: int, component_b: int | str
     ) -> np.ndarray:
