@@ -276,3 +276,19 @@ def test_structural_only_modes_are_the_damped_eigenvalues():
     assert sorted(modes.eigenvalues.imag) == pytest.approx(sorted(lam.imag[lam.imag > 0]))
     assert modes.damping_ratios == pytest.approx([0.01 / 2 / 1, 0.02 / 2 / 3], rel=1e-12)
     assert modes.stable and "stable" in modes.summary()
+
+
+def test_modal_model_mode_order_is_kept_when_frequencies_are_unsorted():
+    # Branch j must continue modal coordinate j, also when the model lists a higher mode first.
+    mm = ModalModel(
+        frequencies=[0.5, 0.2],
+        damping_ratios=[0.01, 0.02],
+        shapes=np.zeros((2, 3, 2)),
+        coordinates=[[0.0, 0.0, 50.0], [1.0, 0.0, 50.0]],
+        generalised_masses=[3.0, 1.0],
+    )
+    modes = aeroelastic_modes(mm)
+    assert modes.frequencies == pytest.approx([0.5 * np.sqrt(1 - 1e-4), 0.2 * np.sqrt(1 - 4e-4)])
+    op = LinearSelfExcited(U=10.0, stiffness=np.zeros((2, 2)), damping=-np.diag([0.3, 0.1]))
+    expected = [0.3 / (2 * 2 * np.pi * 0.5 * 3.0), 0.1 / (2 * 2 * np.pi * 0.2 * 1.0)]
+    assert modal_aerodynamic_damping(mm, op) == pytest.approx(expected, rel=1e-12)

@@ -120,11 +120,9 @@ def _structural_matrices(structure: Any) -> tuple[np.ndarray, np.ndarray, np.nda
 
 def _as_transfer(self_excited: Any, n: int, what: str = "self_excited") -> Transfer | None:
     """Return ``omega -> Q_se(omega)`` (n_f, n, n) complex, or None for no self-excited forces."""
-    if self_excited is None:
+    if _is_none(self_excited):
         return None
     if isinstance(self_excited, str):
-        if self_excited.lower() == "none":
-            return None
         raise ConfigurationError(
             expected_given(
                 what, "None, 'none', an object with .transfer(omega) or a callable", self_excited
@@ -191,13 +189,31 @@ def _first_order(m_inv: np.ndarray, c: np.ndarray, k: np.ndarray) -> np.ndarray:
     return a
 
 
+def _is_none(self_excited: Any) -> bool:
+    return self_excited is None or (
+        isinstance(self_excited, str) and self_excited.lower() == "none"
+    )
+
+
+def _undamped_modes(m: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """ω_j² and mass-normalised shapes of the undamped structure.
+
+    Diagonal (modal) matrices keep their order, so branch j is modal coordinate j of a
+    ModalModel whatever the order of its frequencies; general matrices use
+    :func:`scipy.linalg.eigh` (ascending frequency).
+    """
+    if not (np.any(m - np.diag(np.diag(m))) or np.any(k - np.diag(np.diag(k)))):
+        return np.diag(k) / np.diag(m), np.diag(1 / np.sqrt(np.diag(m)))
+    return scipy.linalg.eigh(k, m)
+
+
 def _structural_modes(m, c, k) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues (Im > 0 branch per mode) and displacement shapes of the structure alone.
 
     The reference branches are the undamped modes (generalised symmetric eigenproblem); the
     damped eigenvalues are then matched to them, so light non-proportional damping is allowed.
     """
-    w2, phi = scipy.linalg.eigh(k, m)
+    w2, phi = _undamped_modes(m, k)
     if np.any(w2 <= 0):
         raise ConfigurationError(
             expected_given("structure stiffness", "a positive definite matrix", w2)
@@ -411,7 +427,7 @@ def aeroelastic_modes(
             )
         )
     if method == "state-space" or (method == "auto" and has_ss):
-        if self_excited is None or self_excited == "none":
+        if _is_none(self_excited):
             a = _first_order(np.linalg.inv(m), c, k)
         else:
             a = np.asarray(self_excited.state_matrix(m, c, k))
@@ -431,7 +447,9 @@ def modal_aerodynamic_damping(structure: Any, self_excited: Any) -> np.ndarray:
     """Uncoupled modal aerodynamic damping ratios ζ_ae,n = -Im Q̃_nn(ω_n) / (2 ω_n²).
 
     Q̃ = Φᵀ Q_se Φ is the operator in mass-normalised undamped structural modes Φ (for a
-    :class:`ModalModel`, Q̃_nn = Q_nn / m_n), evaluated at the structural frequency ω_n. For a
+    :class:`ModalModel`, Q̃_nn = Q_nn / m_n, in the model's mode order; for general matrices
+    the modes come from :func:`scipy.linalg.eigh`, ascending), evaluated at the structural
+    frequency ω_n. For a
     quasi-steady operator Q_se = K_ae + iω C_ae this is -C_ae,nn / (2 ω_n m_n) — the classical
     mode-by-mode aerodynamic damping, which ignores aerodynamic coupling and the frequency shift.
 
@@ -449,7 +467,7 @@ def modal_aerodynamic_damping(structure: Any, self_excited: Any) -> np.ndarray:
     """
     m, _, k = _structural_matrices(structure)
     transfer = _as_transfer(self_excited, k.shape[0])
-    w2, phi = scipy.linalg.eigh(k, m)
+    w2, phi = _undamped_modes(m, k)
     omega = np.sqrt(w2)
     if transfer is None:
         return np.zeros_like(omega)

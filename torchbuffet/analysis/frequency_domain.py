@@ -584,7 +584,9 @@ def _breakpoints(f_lo, f_top, peaks, *, per_decade: int = 4, ratio: float = 4.0)
     x = np.unique(np.concatenate(pts))
     x = x[(x >= f_lo) & (x <= f_top)]
     keep = np.concatenate([[True], np.diff(x) > 1e-10 * np.maximum(x[1:], 1e-300)])
-    return x[keep]
+    x = x[keep]
+    x[-1] = f_top  # a near-duplicate of f_top may have displaced it
+    return x
 
 
 # ---------------------------------------------------------------------------------------------
