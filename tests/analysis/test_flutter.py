@@ -292,3 +292,33 @@ def test_modal_model_mode_order_is_kept_when_frequencies_are_unsorted():
     op = LinearSelfExcited(U=10.0, stiffness=np.zeros((2, 2)), damping=-np.diag([0.3, 0.1]))
     expected = [0.3 / (2 * 2 * np.pi * 0.5 * 3.0), 0.1 / (2 * 2 * np.pi * 0.2 * 1.0)]
     assert modal_aerodynamic_damping(mm, op) == pytest.approx(expected, rel=1e-12)
+
+
+def _veering_system(seed=14):
+    # Two nearly coincident modes (1.1483 and 1.1486 Hz) coupled by a quasi-steady operator;
+    # for this seed, independently tracked p-k branches collapse onto one root near 15 m/s.
+    rng = np.random.default_rng(seed)
+    f = np.array([0.9, 1.1483, 1.1486, 1.3])
+    m = np.array([2e6, 3e6, 2.5e6, 1e6])
+    w = 2 * np.pi * f
+    n = f.size
+    k1 = 0.01 * np.sqrt(np.outer(m * w**2, m * w**2)) * rng.normal(size=(n, n)) / 36**2
+    c1 = (
+        -np.diag(0.02 * m * w) + 0.002 * np.sqrt(np.outer(m * w, m * w)) * rng.normal(size=(n, n))
+    ) / 36
+    struct = (np.diag(m), np.diag(2 * 0.005 * m * w), np.diag(m * w**2))
+    return struct, lambda U: LinearSelfExcited(U=U, stiffness=U**2 * k1, damping=U * c1)
+
+
+def test_given_veering_close_modes_when_pk_then_roots_stay_distinct_and_exact():
+    # For a frequency-independent operator p-k is exact, so at every speed its roots must be
+    # the state-space roots — as a set, each once. Without de-duplication two branches converge
+    # onto one root here.
+    struct, factory = _veering_system()
+    speeds = np.arange(5.0, 120.0, 10.0)
+    pk = pk_flutter(struct, factory, speeds)
+    ss = state_space_flutter(struct, factory, speeds)
+    for i in range(speeds.size):
+        np.testing.assert_allclose(
+            np.sort_complex(pk.eigenvalues[i]), np.sort_complex(ss.eigenvalues[i]), rtol=1e-9
+        )

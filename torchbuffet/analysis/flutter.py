@@ -276,23 +276,44 @@ class _PK:
         lam, vec = np.linalg.eig(_first_order(self.m_inv, c_eff, k_eff))
         return lam, vec[: self.n]
 
-    def select(self, lam, vec, lam_ref, vec_ref) -> int:
+    @staticmethod
+    def score(lam, vec, lam_ref, vec_ref) -> np.ndarray:
+        """Match quality of roots to a reference: MAC - ½ min(1, |λ - λ_ref| / |λ_ref|)."""
+        mac = _mac(vec, vec_ref)
+        dist = np.minimum(1.0, np.abs(lam - lam_ref) / max(abs(lam_ref), 1e-300))
+        return mac - 0.5 * dist
+
+    def select(self, lam, vec, lam_ref, vec_ref, exclude=()) -> int:
+        """Index of the root (upper half plane) that best continues the reference branch.
+
+        ``exclude`` holds (λ, shape) of roots claimed by other branches; candidates with the
+        same shape (MAC > 0.98) within 2 % of such a λ are skipped.
+        """
         scale = np.max(np.abs(lam))
         cand = np.flatnonzero(lam.imag > -1e-12 * scale)
-        mac = _mac(vec[:, cand], vec_ref)
-        dist = np.minimum(1.0, np.abs(lam[cand] - lam_ref) / max(abs(lam_ref), 1e-300))
-        return int(cand[np.argmax(mac - 0.5 * dist)])
+        keep = np.ones(cand.size, dtype=bool)
+        for lam_x, vec_x in exclude:
+            same = (_mac(vec[:, cand], vec_x) > 0.98) & (
+                np.abs(lam[cand] - lam_x) < 0.02 * abs(lam_x)
+            )
+            keep &= ~same
+        if np.any(keep):
+            cand = cand[keep]
+        return int(cand[np.argmax(self.score(lam[cand], vec[:, cand], lam_ref, vec_ref))])
 
-    def track(self, lam_ref: complex, vec_ref: np.ndarray, *, tol: float, max_iter: int):
+    def track(
+        self, lam_ref: complex, vec_ref: np.ndarray, *, tol: float, max_iter: int, exclude=()
+    ):
         """Converge one branch: ω = Im λ(ω). Returns (λ, shape, iterations).
 
         ``iterations`` is -1 when the branch has no root ω = Im λ(ω) > 0 left (it has become
         overdamped); the root at the frequency floor is returned then, with Im λ ≈ 0.
+        ``exclude`` is passed to :meth:`select`.
         """
 
         def step(omega: float):
             lam, vec = self.eig(omega)
-            j = self.select(lam, vec, lam_ref, vec_ref)
+            j = self.select(lam, vec, lam_ref, vec_ref, exclude)
             return lam[j], vec[:, j]
 
         floor = self.omega_floor
@@ -330,6 +351,45 @@ class _PK:
             f"λ = {lam_ref:.6g} 1/s, got none on (0, {top:.4g}] rad/s after {max_iter} "
             "substitution steps"
         )
+
+
+def _pk_all(pk: _PK, ref_lam, ref_vec, *, tol: float, max_iter: int):
+    """Converge every branch at one speed, then make the roots distinct.
+
+    Branches are tracked independently, so two of them can converge onto one root where
+    closely spaced modes veer. Such a pair is detected (same λ to 1e-6, MAC > 0.99); the branch
+    that matches the shared root worse keeps tracking with that root excluded, until all roots
+    are distinct (the p-k counterpart of the Hungarian matching of the state-space driver).
+    """
+    n_br = len(ref_vec)
+    lam = np.empty(n_br, dtype=complex)
+    vec = np.empty((pk.n, n_br), dtype=complex)
+    its = np.empty(n_br, dtype=int)
+    for j in range(n_br):
+        lam[j], vec[:, j], its[j] = pk.track(ref_lam[j], ref_vec[j], tol=tol, max_iter=max_iter)
+    exclude: list[list] = [[] for _ in range(n_br)]
+    for _ in range(n_br):
+        dup = None
+        for a in range(n_br):
+            for b in range(a + 1, n_br):
+                if abs(lam[a] - lam[b]) <= 1e-6 * abs(lam[a]) and (
+                    _mac(vec[:, [a]], vec[:, b])[0] > 0.99
+                ):
+                    dup = (a, b)
+                    break
+            if dup:
+                break
+        if dup is None:
+            break
+        a, b = dup
+        sa = pk.score(lam[a], vec[:, [a]], ref_lam[a], ref_vec[a])[0]
+        sb = pk.score(lam[b], vec[:, [b]], ref_lam[b], ref_vec[b])[0]
+        loser, winner = (a, b) if sa < sb else (b, a)
+        exclude[loser].append((lam[winner], vec[:, winner]))
+        lam[loser], vec[:, loser], its[loser] = pk.track(
+            ref_lam[loser], ref_vec[loser], tol=tol, max_iter=max_iter, exclude=exclude[loser]
+        )
+    return lam, vec, its
 
 
 @dataclass(frozen=True, eq=False)
@@ -436,10 +496,7 @@ def aeroelastic_modes(
         return AeroelasticModes(lam, vec, "state-space", float(np.max(lam_all.real)))
     transfer = _as_transfer(self_excited, n)
     pk = _PK(m, c, k, transfer, omega_floor=1e-6 * float(np.min(np.abs(lam0))))
-    lam = np.empty(n, dtype=complex)
-    vec = np.empty((n, n), dtype=complex)
-    for j in range(n):
-        lam[j], vec[:, j], _ = pk.track(lam0[j], vec0[:, j], tol=tol, max_iter=max_iter)
+    lam, vec, _ = _pk_all(pk, lam0, list(vec0.T), tol=tol, max_iter=max_iter)
     return AeroelasticModes(lam, vec, "pk", float(np.max(lam.real)))
 
 
@@ -693,12 +750,8 @@ def pk_flutter(
     ref_lam = lam0[br].copy()
     ref_vec = [vec0[:, b] for b in br]
     for i, U in enumerate(u):
-        pk = solver(U)
-        for jj in range(len(br)):
-            lam[i, jj], vec[i, :, jj], its[i, jj] = pk.track(
-                ref_lam[jj], ref_vec[jj], tol=tol, max_iter=max_iter
-            )
-            ref_lam[jj], ref_vec[jj] = lam[i, jj], vec[i, :, jj]
+        lam[i], vec[i], its[i] = _pk_all(solver(U), ref_lam, ref_vec, tol=tol, max_iter=max_iter)
+        ref_lam, ref_vec = lam[i].copy(), list(vec[i].T)
     zeta = _damping_ratio(lam)
 
     crit = None, None, None, None, None
