@@ -367,3 +367,30 @@ def test_summary_dict_and_psd_plot(coupled):
     ax = res.plot_psd(1, "p", mark_modes="structural")
     with pytest.raises(ConfigurationError, match="component"):
         res.psd(0, "x")
+
+
+def test_benchmark_quick_mode_runs(tmp_path):
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / "bench.json"
+    subprocess.run(
+        [
+            sys.executable,
+            str(root / "scripts" / "bench_frequency_domain.py"),
+            "--quick",
+            "--json",
+            str(out),
+        ],
+        check=True,
+        cwd=root,
+        env={**os.environ, "PYTHONPATH": str(root)},
+        capture_output=True,
+    )
+    data = json.loads(out.read_text())
+    assert data["max_rel_diff_vs_naive"] < 1e-10
+    assert data["error_estimate"] <= 1e-4
