@@ -517,12 +517,21 @@ class _Quadrature:
         return out
 
     def run(self, lo, hi, tail, *, rtol: float, max_nodes: int, max_rounds: int = 60):
+        """Refine until the normalised estimate is below ``rtol``.
+
+        Returns the leaves (panel bounds, nodes, weights, stored node values), the integrals,
+        the absolute error matrices, the estimate (overall and per integrand) and whether it
+        converged. Stored node values live in one block per round and are gathered once at the
+        end, so a refinement round never copies the values of panels it does not split.
+        """
+        keys = ("lo", "hi", "tail", "f", "w", "stored", "q", "err")
         _, _, _, q0 = self.panel_integrals(lo, hi, tail)
-        leaves = dict(
-            zip(("lo", "hi", "tail", "f", "w", "stored", "q", "err"), self.bisect(lo, hi, tail, q0))
-        )
+        new = dict(zip(keys, self.bisect(lo, hi, tail, q0)))
+        blocks = [new.pop("stored")]
+        leaves = new
+        leaves["ref"] = np.column_stack([np.zeros(lo.size * 2, int), np.arange(lo.size * 2)])
         converged = False
-        for _ in range(max_rounds):
+        for round_ in range(1, max_rounds + 1):
             total = {name: v.sum(axis=0) for name, v in leaves["q"].items()}
             err_tot = {name: v.sum(axis=0)[None] for name, v in leaves["err"].items()}
             estimate = float(self.normalised(err_tot, total)[0])
@@ -533,7 +542,7 @@ class _Quadrature:
             if estimate <= rtol:
                 converged = True
                 break
-            if leaves["f"].size >= max_nodes:
+            if leaves["f"].size >= max_nodes or round_ == max_rounds:
                 break
             eps = self.normalised(leaves["err"], total)
             order = np.argsort(-eps)
@@ -545,7 +554,7 @@ class _Quadrature:
             sel[order[: min(n_sel, budget)]] = True
             new = dict(
                 zip(
-                    ("lo", "hi", "tail", "f", "w", "stored", "q", "err"),
+                    keys,
                     self.bisect(
                         leaves["lo"][sel],
                         leaves["hi"][sel],
@@ -554,14 +563,31 @@ class _Quadrature:
                     ),
                 )
             )
+            blocks.append(new.pop("stored"))
+            n_new = new["lo"].size
+            new["ref"] = np.column_stack([np.full(n_new, len(blocks) - 1), np.arange(n_new)])
             keep = ~sel
-            for key in ("lo", "hi", "tail", "f", "w"):
+            for key in ("lo", "hi", "tail", "f", "w", "ref"):
                 leaves[key] = np.concatenate([leaves[key][keep], new[key]])
-            for key in ("stored", "q", "err"):
+            for key in ("q", "err"):
                 leaves[key] = {
                     name: np.concatenate([v[keep], new[key][name]])
                     for name, v in leaves[key].items()
                 }
+        # gather the node values of the surviving leaves, in leaf order
+        stored = {}
+        for name in blocks[0]:
+            parts, order_parts = [], []
+            for b, block in enumerate(blocks):
+                mine = np.flatnonzero(leaves["ref"][:, 0] == b)
+                parts.append(block[name][leaves["ref"][mine, 1]])
+                order_parts.append(mine)
+            pos = np.concatenate(order_parts)
+            vals = np.concatenate(parts)
+            out = np.empty_like(vals)
+            out[pos] = vals
+            stored[name] = out
+        leaves["stored"] = stored
         return leaves, total, err_tot, estimate, per_name, converged
 
 
