@@ -50,3 +50,7 @@ def test_instability_error_carries_speed_and_time():
     err = AeroelasticInstabilityError("diverged", U=80.0, time=12.5, critical_speed=75.0)
     assert isinstance(err, RuntimeError)
     assert (err.U, err.time, err.critical_speed) == (80.0, 12.5, 75.0)
+
+
+def test_expected_given_accepts_numpy_scalar_types():
+    assert "int32" in expected_given("dtype", "a floating dtype", np.int32)

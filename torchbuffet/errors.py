@@ -34,7 +34,9 @@ __all__ = [
 def _short(value: object, limit: int = 120) -> str:
     """Return a short printable form of ``value`` (arrays are summarised, not dumped)."""
     shape = getattr(value, "shape", None)
-    if shape is not None and getattr(value, "ndim", 0) > 0:
+    # isinstance(..., type) guards against numpy scalar *types* (np.int32), whose .shape and .ndim
+    # are descriptors rather than values.
+    if not isinstance(value, type) and shape is not None and getattr(value, "ndim", 0) > 0:
         dtype = getattr(value, "dtype", "")
         return f"array of shape {tuple(shape)} ({dtype})"
     text = repr(value)
