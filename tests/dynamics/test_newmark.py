@@ -391,3 +391,17 @@ def test_initial_state_acceleration_satisfies_equation_of_motion():
     res = a @ m.T + v0 @ c.T + q0 @ k.T - f0 - fse
     assert np.abs(res).max() <= 100 * EPS * np.abs(a).max()
     assert s.step == 7
+
+
+def test_trajectory_summary_and_plot():
+    m, c, k, op = coupled_system()
+    nm = Newmark(m, c, k, 0.05, self_excited=op)
+    _, tr = nm.run(_random_forcing(40, 2, 3), nm.initial_state(2, step=10))
+    assert tr.times[0] == pytest.approx(11 * 0.05)
+    text = tr.summary()
+    assert "40 steps x 2 realisations x 3 modes" in text
+    rms = np.sqrt((tr.q.numpy() ** 2).mean(axis=(0, 1)))
+    assert f"{rms[0]:.4g}" in text
+    ax = tr.plot(modes=[0, 2], realisation=1)
+    assert len(ax.lines) == 2
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), tr.q[:, 1, 2].numpy())

@@ -298,7 +298,8 @@ class Newmark:
     max_iter : int, optional
         Iterations per step before :class:`~torchbuffet.errors.ConvergenceError`.
     form : {"structured", "dense"}, optional
-        GEMM layout of the monolithic linear step (module docstring); same results.
+        GEMM layout of the monolithic linear step (module docstring); same results. The
+        iterative paths (fixed point, non-linear load) use the classical step and ignore it.
     bound : float, optional
         Divergence bound on |q| (modal units): exceeding it, or a non-finite q or q̇,
         raises :class:`~torchbuffet.errors.AeroelasticInstabilityError`. Default 1e12; ``inf``
