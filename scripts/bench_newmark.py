@@ -9,6 +9,7 @@ float64 and for both GEMM layouts of the monolithic step:
   and the ratio of the two (``gemm_fraction`` = t_GEMM / t_step: 1 means a step costs exactly its
   one GEMM);
 * the achieved flop rate from the documented flop count (``Newmark.flops_per_step``);
+* the speed of the thesis's per-step fixed-point scheme, relative to the monolithic step;
 * the speed-up over a straightforward per-realisation numpy loop of the same computation (the
   classical Newmark step with the exact lag update, matrices pre-factored), whose result is also
   checked against the integrator's.
@@ -142,6 +143,7 @@ def main(argv=None) -> dict:
     ref_check = float(np.abs(tr.q.numpy() - q_ref).max() / np.abs(q_ref).max())
 
     results = []
+    fixed_point_rows = []
     peak = {}
     for dtype in (torch.float64, torch.float32):
         name = str(dtype).replace("torch.", "")
@@ -186,6 +188,30 @@ def main(argv=None) -> dict:
                     f"GEMM fraction {r['gemm_fraction']:.2f}  x{r['speedup_vs_reference_loop']:.0f} "
                     "vs numpy loop"
                 )
+            # The thesis's per-step fixed-point iteration (Section 5.3.3), for comparison.
+            fp = Newmark(m, c, k, DT, self_excited=op, scheme="fixed_point", dtype=dtype)
+            n_fp = 8 if args.quick else 64
+            s0 = fp.initial_state(batch)
+            t_fp = best_time(lambda fp=fp, s0=s0, f=forces[:n_fp]: fp.run(f, s0), repeats) / n_fp
+            mono = next(
+                r
+                for r in results
+                if r["dtype"] == name and r["batch"] == batch and r["form"] == "structured"
+            )
+            fixed_point_rows.append(
+                {
+                    "dtype": name,
+                    "batch": batch,
+                    "n_steps": n_fp,
+                    "steps_per_second": 1 / t_fp,
+                    "realisation_steps_per_second": batch / t_fp,
+                    "monolithic_speedup": mono["steps_per_second"] * t_fp,
+                }
+            )
+            print(
+                f"{name:8s} batch {batch:4d} fixed-point {1 / t_fp:9.0f} steps/s "
+                f"(monolithic structured is x{mono['steps_per_second'] * t_fp:.0f} faster)"
+            )
     report = {
         "benchmark": "bench_newmark",
         "quick": args.quick,
@@ -204,6 +230,7 @@ def main(argv=None) -> dict:
             "max_relative_difference_to_integrator": ref_check,
         },
         "results": results,
+        "fixed_point_scheme": fixed_point_rows,
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(report, indent=2))
