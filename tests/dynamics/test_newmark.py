@@ -111,6 +111,7 @@ def test_given_fixed_point_scheme_when_converged_then_matches_monolithic_within_
     q0 = 0.2 * torch.ones(3, 3, dtype=torch.float64)
     _, tm = mono.run(f, mono.initial_state(3, q0=q0))
     _, tf = fixed.run(f, fixed.initial_state(3, q0=q0))
+    assert tm.iterations == 0 and 1 < tf.iterations < fixed.max_iter
     # when compared with the monolithic solution, then they differ by no more than the response
     # of the monolithic discrete system to the stopping residual: the accepted iterate solves
     # the monolithic step exactly under the extra force r_j = f_se^(i-1) - f_se^(i), |r_j| <= τ,

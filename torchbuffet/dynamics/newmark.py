@@ -220,6 +220,9 @@ class NewmarkTrajectory:
         [s] time step.
     first_step : int
         Time index of ``q[0]``.
+    iterations : int, optional
+        Most iterations any step of the chunk needed (fixed-point scheme or non-linear load);
+        0 for the non-iterative monolithic linear step.
     """
 
     q: torch.Tensor
@@ -227,6 +230,7 @@ class NewmarkTrajectory:
     q_ddot: torch.Tensor | None
     dt: float
     first_step: int
+    iterations: int = 0
 
     @property
     def times(self) -> np.ndarray:
@@ -245,6 +249,8 @@ class NewmarkTrajectory:
             rms = self.q.double().pow(2).mean(dim=(0, 1)).sqrt().cpu().numpy()
             lines.append(f"t = {t[0]:g} .. {t[-1]:g} s")
             lines.append("RMS q per mode: " + " ".join(f"{v:.4g}" for v in rms))
+        if self.iterations:
+            lines.append(f"at most {self.iterations} iterations per step")
         return "\n".join(lines)
 
     def plot(self, ax=None, *, modes=None, realisation: int = 0):
@@ -864,6 +870,7 @@ class Newmark:
         q, v, a, y = state.q, state.q_dot, state.q_ddot, state.lag
         step0 = state.step
         checked = 0
+        most = 0
         for i in range(n_chunk):
             j1 = step0 + i + 1
             f1 = f[i]
@@ -878,7 +885,7 @@ class Newmark:
                 g = torch.zeros_like(f1)
             if self.load is not None:
                 g = g + self._call_load(j1, q + dt * v + 0.5 * dt * dt * a, v + dt * a)
-            for _ in range(self.max_iter):
+            for n_it in range(1, self.max_iter + 1):  # noqa: B007 (read after the loop)
                 a1 = (rhs0 + g) @ it["siT"]
                 q1 = q_t + (beta * dt * dt) * a1
                 v1 = v_t + (gamma * dt) * a1
@@ -901,6 +908,7 @@ class Newmark:
                     f"<= atol + rtol*|force| within {self.max_iter} iterations, got an excess "
                     f"of {worst:.3g} (atol = {self.atol:g}, rtol = {self.rtol:g})"
                 )
+            most = max(most, n_it)
             q, v, a, y = q1, v1, a1, y1
             out_q[i] = q
             out_v[i] = v
@@ -919,7 +927,9 @@ class Newmark:
         else:
             f_last = f[-1].clone()
         new = NewmarkState(q=q, q_dot=v, q_ddot=a, lag=y, force=f_last, step=step0 + n_chunk)
-        traj = NewmarkTrajectory(out_q, out_v if velocities else None, out_a, self.dt, step0 + 1)
+        traj = NewmarkTrajectory(
+            out_q, out_v if velocities else None, out_a, self.dt, step0 + 1, iterations=most
+        )
         return new, traj
 
 
