@@ -291,7 +291,8 @@ class Newmark:
         motion-induced forces).
     beta, gamma : float, optional
         Newmark parameters; default ¼, ½ (average acceleration). γ ≥ ½ is required; for
-        β < γ/2 the step must satisfy ω_max Δt ≤ 1/√(γ/2 - β) (Hughes 1987, Table 9.1.1).
+        β < γ/2 the step must satisfy ω_max Δt ≤ 1/√(γ/2 - β) (Hughes 1987, §9.1), with
+        ω_max the largest undamped structural or aeroelastic circular frequency [rad/s].
     scheme : {"monolithic", "fixed_point"}, optional
         How the self-excited forces of step j+1 are found (module docstring).
     load : callable, optional
@@ -313,6 +314,15 @@ class Newmark:
         limit of the deck displacement.
     dtype : torch.dtype, optional
         ``torch.float64`` (default) or ``torch.float32``.
+
+    Attributes
+    ----------
+    n_modes, n_lag : int
+        Modal coordinates and lag-state sets.
+    n_state : int
+        n_s = (2 + n_lag) n_modes, size of the linear step's state (q, q̇, y_1..y_n_lag).
+    U : float
+        [m/s] mean wind speed of the self-excited operator (NaN without one).
 
     References
     ----------
