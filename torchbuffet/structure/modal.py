@@ -406,6 +406,125 @@ class ModalModel:
             **arrays,
         )
 
+    # ------------------------------------------------------------------ from an FE model
+    @classmethod
+    def from_fe(
+        cls,
+        model: Any,
+        *,
+        n_modes: int | None = None,
+        f_max: float | None = None,
+        load_nodes: Sequence[int] | np.ndarray | str | None = None,
+        prestress: Any = None,
+        modes: Any = None,
+        damping: float | Sequence[float] | np.ndarray = 0.0,
+        mode_types: Sequence[str] | None = None,
+        deck_nodes: Sequence[int] | np.ndarray | str | None = None,
+        tower_nodes: Sequence[int] | np.ndarray | str | None = None,
+        tributary_lengths: Sequence[float] | np.ndarray | None = None,
+        name: str = "",
+        metadata: Mapping[str, Any] | None = None,
+    ) -> ModalModel:
+        """Modes of a :class:`~torchbuffet.structure.fe.StructureModel` at its deck load points.
+
+        Parameters
+        ----------
+        model : StructureModel
+            The FE model. Its deck must run along +x at the load points (x increasing).
+        n_modes : int, optional
+            Number of modes (the n lowest); with ``f_max`` an upper bound.
+        f_max : float, optional
+            [Hz] keep the modes with f <= f_max.
+        load_nodes : sequence of int or str, optional
+            The load-point nodes (or the name of a node group); default the group
+            ``"load_points"``. They are sorted by x.
+        prestress : Equilibrium or MemberForces, optional
+            A prestressed state: the modes are those of K + K_G(N) (``case 1`` of the Qingzhou
+            preset). Default: elastic K.
+        modes : ModeSet, optional
+            Modes computed before (then ``n_modes``, ``f_max`` and ``prestress`` are unused).
+        damping : float or sequence of float, optional
+            [-] modal damping ratios (a scalar applies to every mode); see :meth:`with_rayleigh`.
+        mode_types : sequence of str, optional
+            Types of the modes; default from :func:`~torchbuffet.structure.classify.classify_modes`
+            when ``deck_nodes`` (default the group ``"deck"``) are known, else ``"unknown"``.
+        deck_nodes, tower_nodes : sequence of int or str, optional
+            Node sets for the classification (default the groups ``"deck"`` and ``"tower"``).
+        tributary_lengths : sequence of float, optional
+            [m] default from the x coordinates (:func:`tributary_lengths`).
+        name : str, optional
+            Label.
+        metadata : mapping, optional
+            Extra provenance (JSON-serialisable).
+
+        Returns
+        -------
+        ModalModel
+            Shapes (p, h, θ) = (u_y, u_z, θ_x), ``longitudinal`` = u_x and ``rotations`` =
+            (θ_y, θ_z) at the load points; for a beam along +x, θ_z = du_y/dx and
+            θ_y = −du_z/dx. Generalised masses are those of the FE modes (1: mass-normalised).
+        """
+        from .classify import classify_modes
+        from .fe import MemberForces, ModeSet, StructureModel, modal_analysis
+
+        if not isinstance(model, StructureModel):
+            raise ConfigurationError(expected_given("model", "a StructureModel", model))
+
+        def nodes_of(spec, default):
+            if spec is None:
+                spec = default
+                if spec not in model.groups:
+                    return None
+            if isinstance(spec, str):
+                return model.group(spec)
+            return np.asarray(spec, dtype=int)
+
+        load = nodes_of(load_nodes, "load_points")
+        if load is None or load.size == 0:
+            raise ConfigurationError(
+                expected_given("load_nodes", "node numbers or a node group name", load_nodes)
+            )
+        if modes is None:
+            forces = getattr(prestress, "forces", prestress)
+            if forces is not None and not isinstance(forces, MemberForces):
+                raise ConfigurationError(
+                    expected_given("prestress", "an Equilibrium or MemberForces", prestress)
+                )
+            modes = modal_analysis(model, n_modes=n_modes, f_max=f_max, forces=forces)
+        elif not isinstance(modes, ModeSet):
+            raise ConfigurationError(expected_given("modes", "a ModeSet", modes))
+        load = load[np.argsort(model.coordinates[load, 0], kind="stable")]
+        phi = modes.at(load)  # (n_pts, 6, n_modes)
+        if mode_types is None:
+            deck = nodes_of(deck_nodes, "deck")
+            if deck is not None:
+                tower = nodes_of(tower_nodes, "tower")
+                mode_types = classify_modes(model, modes, deck_nodes=deck, tower_nodes=tower).types
+        zeta = np.broadcast_to(np.asarray(damping, dtype=float), (modes.n_modes,)).copy()
+        meta = dict(metadata or {})
+        meta.setdefault("source", f"StructureModel {model.name!r}")
+        meta["fe_load_nodes"] = [int(n) for n in load]
+        return cls(
+            frequencies=modes.frequencies,
+            damping_ratios=zeta,
+            shapes=phi[:, [1, 2, 3], :],
+            coordinates=model.coordinates[load],
+            tributary_lengths=tributary_lengths,
+            generalised_masses=modes.generalised_masses,
+            longitudinal=phi[:, 0, :],
+            rotations=phi[:, [4, 5], :],
+            mode_types=None if mode_types is None else tuple(mode_types),
+            name=name,
+            metadata=meta,
+        )
+
+    # ------------------------------------------------------------------ plots
+    def plot_shapes(self, modes: Sequence[int] | None = None, *, ax: Any = None, **kwargs: Any):
+        """Deck components along x of some modes (see :mod:`torchbuffet.structure.plotting`)."""
+        from .plotting import plot_deck_shapes
+
+        return plot_deck_shapes(self, modes, ax=ax, **kwargs)
+
     # ------------------------------------------------------------------ CSV exchange
     def to_csv(self, directory: str | Path) -> tuple[Path, Path]:
         """Write ``modes.csv`` and ``shapes.csv`` (format in the module docstring)."""
