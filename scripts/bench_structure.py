@@ -9,7 +9,8 @@ Usage::
 
     PYTHONPATH=. python scripts/bench_structure.py --json outputs/bench_structure.json [--quick]
 
-``--quick`` computes 20 modes and skips the dense baseline.
+``--quick`` computes 20 modes and skips the dense baseline (scipy.linalg.eigh of the same
+reduced matrices, for the 50 lowest modes).
 """
 
 from __future__ import annotations
@@ -73,9 +74,13 @@ def main() -> None:
         a = br.model.assemble()
         K = a.reduce(a.stiffness_full(br.equilibrium.forces)).toarray()
         M = a.reduce(a.M_full).toarray()
+        # M is only semi-definite (massless girder-line slopes), so the dense baseline solves
+        # M φ = μ K φ for the largest μ = 1/ω² with the positive definite K
+        n = K.shape[0]
         t3 = time.perf_counter()
-        lam = eigh(K, M, eigvals_only=True, subset_by_index=[0, n_modes - 1])
+        mu = eigh(M, K, eigvals_only=True, subset_by_index=[n - n_modes, n - 1])
         dense = time.perf_counter() - t3
+        lam = np.sort(1.0 / mu)
         report["dense_eigh_seconds"] = dense
         report["modal_speedup_vs_dense"] = dense / report["modal_seconds"]
         report["dense_max_rel_frequency_difference"] = float(

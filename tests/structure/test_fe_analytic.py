@@ -377,3 +377,37 @@ def test_ernst_modulus_closed_form_and_limits():
     assert ernst_modulus(E_, A_, 1e12, w, lh) == pytest.approx(E_, rel=1e-12)
     with pytest.raises(ConfigurationError, match="taut"):
         ernst_modulus(E_, A_, 0.0, w, lh)
+
+
+def test_given_ernst_flag_when_prestressed_stiffness_then_axial_term_uses_equivalent_modulus():
+    # given one inclined stay flagged for Ernst's modulus, both ends fixed but node j along e
+    m = StructureModel()
+    i = m.add_node(0.0, 0.0, 0.0)
+    j = m.add_node(300.0, 0.0, 120.0)
+    sec = TrussSection(A=6e-3, E=1.95e11, mass_per_length=50.0)
+    m.add_truss(i, j, sec, ernst=True)
+    m.add_support(i, "all")
+    m.add_support(j, ("rx", "ry", "rz"))
+    T = 3.0e6
+    forces = MemberForces(beam=np.zeros(0), truss=np.array([T]))
+    K = m.stiffness(forces).toarray()
+    e = np.array([300.0, 0.0, 120.0]) / np.hypot(300.0, 120.0)
+    L = np.hypot(300.0, 120.0)
+    # then e·K·e = E_eq A / L (the geometric term N/L (I − e eᵀ) has no chord component)
+    E_eq = ernst_modulus(sec.E, sec.A, T, 50.0 * 9.81, 300.0)
+    assert e @ K @ e == pytest.approx(E_eq * sec.A / L, rel=1e-12)
+    # and transverse to the chord only the tension stiffness N/L remains
+    t = np.array([0.0, 1.0, 0.0])
+    assert t @ K @ t == pytest.approx(T / L, rel=1e-12)
+    # without forces (case 2) the plain modulus applies
+    assert e @ m.stiffness().toarray() @ e == pytest.approx(sec.E * sec.A / L, rel=1e-12)
+
+
+def test_given_lumped_rotational_inertia_on_spring_when_modes_then_k_over_i():
+    m = StructureModel()
+    n = m.add_node(0.0, 0.0, 0.0)
+    m.add_support(n, ("ux", "uy", "uz", "rx", "ry"))
+    m.add_spring(n, "rz", 4.0e6)
+    m.add_mass(n, 10.0, inertia=(1.0, 2.0, 250.0))
+    ms = modal_analysis(m, n_modes=1)
+    assert ms.frequencies[0] == pytest.approx(np.sqrt(4.0e6 / 250.0) / (2 * np.pi), rel=1e-12)

@@ -83,6 +83,15 @@ def test_given_case1_modes_then_first_vertical_lateral_torsional_within_3_percen
     assert tc.within(0.10) >= 10
 
 
+def test_given_case1_modes_then_the_calibrated_target_modes_are_classified_with_margin(modes1):
+    # the calibration keeps the hybrid tower/torsion modes away from the 0.5 threshold
+    share = modes1.classification.fractions[:, 4]
+    assert share[modes1.first("torsional")] <= 0.4
+    assert share[modes1.first("tower")] >= 0.6
+    lat = modes1.first("lateral")
+    assert modes1.classification.fractions[lat, 1] > 0.9
+
+
 def test_given_case2_modes_then_the_comparison_is_complete(modes2):
     tc = q.table63_comparison(modes2)
     assert tc.case == 2 and len(tc.rows) == 14
@@ -99,6 +108,13 @@ def test_given_modal_model_then_engine_contract(bridge):
     np.testing.assert_allclose(mm.damping_ratios, 0.005)
     np.testing.assert_allclose(mm.tributary_lengths.sum(), 1186.34)
     assert mm.metadata["case"] == 1 and mm.mode_types[0] == "vertical"
+    # the same through ModalModel.from_fe(bridge, case=1)
+    from torchbuffet.structure.modal import ModalModel
+
+    direct = ModalModel.from_fe(bridge, n_modes=12, case=1)
+    np.testing.assert_array_equal(direct.frequencies, mm.frequencies)
+    np.testing.assert_array_equal(direct.shapes, mm.shapes)
+    assert direct.mode_types == mm.mode_types and direct.metadata["case"] == 1
     th = q.qingzhou_modal_model(case=1, n_modes=12, bridge=bridge, rayleigh="thesis")
     np.testing.assert_allclose(
         th.damping_ratios, rayleigh_damping_ratios(th.frequencies, *THESIS_RAYLEIGH)

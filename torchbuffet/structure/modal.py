@@ -15,6 +15,14 @@ consistent (Hermitian) aeroelastic element matrices need the rotations, which FE
 Modal matrices follow from the generalised masses m_n: M = diag(m_n), K = diag(m_n ω_n²) and
 C = diag(2 ζ_n ω_n m_n), with ω_n = 2π f_n. Mass-normalised shapes have m_n = 1.
 
+From an FE model
+----------------
+:meth:`ModalModel.from_fe` takes a :class:`~torchbuffet.structure.fe.StructureModel` (or a bridge
+preset with ``case=``), solves or receives its mass-normalised modes and samples them at the load
+nodes: (p, h, θ) = (u_y, u_z, θ_x), ``longitudinal`` = u_x, ``rotations`` = (θ_y, θ_z), with the
+mode types of :func:`~torchbuffet.structure.classify.classify_modes`.
+:meth:`ModalModel.plot_shapes` draws the deck components along x.
+
 Files
 -----
 :meth:`ModalModel.save` writes ``<stem>.npz`` (arrays, loaded with ``allow_pickle=False``) and
@@ -422,6 +430,7 @@ class ModalModel:
         deck_nodes: Sequence[int] | np.ndarray | str | None = None,
         tower_nodes: Sequence[int] | np.ndarray | str | None = None,
         tributary_lengths: Sequence[float] | np.ndarray | None = None,
+        case: int | None = None,
         name: str = "",
         metadata: Mapping[str, Any] | None = None,
     ) -> ModalModel:
@@ -429,8 +438,9 @@ class ModalModel:
 
         Parameters
         ----------
-        model : StructureModel
-            The FE model. Its deck must run along +x at the load points (x increasing).
+        model : StructureModel or bridge preset
+            The FE model (its deck along +x at the load points), or, with ``case``, a bridge
+            preset such as :class:`~torchbuffet.structure.bridges.qingzhou.QingzhouBridge`.
         n_modes : int, optional
             Number of modes (the n lowest); with ``f_max`` an upper bound.
         f_max : float, optional
@@ -452,6 +462,9 @@ class ModalModel:
             Node sets for the classification (default the groups ``"deck"`` and ``"tower"``).
         tributary_lengths : sequence of float, optional
             [m] default from the x coordinates (:func:`tributary_lengths`).
+        case : {1, 2}, optional
+            With a bridge preset: 1 = prestressed (K + K_G at its dead-load equilibrium), 2 =
+            elastic K; the preset's load points are the default ``load_nodes``.
         name : str, optional
             Label.
         metadata : mapping, optional
@@ -467,6 +480,23 @@ class ModalModel:
         from .classify import classify_modes
         from .fe import MemberForces, ModeSet, StructureModel, modal_analysis
 
+        if case is not None:
+            # a bridge preset (e.g. QingzhouBridge): its model, load points and case forces
+            if not (hasattr(model, "model") and callable(getattr(model, "forces", None))):
+                raise ConfigurationError(
+                    expected_given(
+                        "model with case=", "a bridge preset such as QingzhouBridge", model
+                    )
+                )
+            if prestress is not None:
+                raise ConfigurationError("from_fe: give either case= (with a bridge) or prestress=")
+            prestress = model.forces(case)
+            if load_nodes is None:
+                load_nodes = getattr(model, "load_nodes", None)
+            model = model.model
+            meta_case = {"case": int(case)}
+        else:
+            meta_case = {}
         if not isinstance(model, StructureModel):
             raise ConfigurationError(expected_given("model", "a StructureModel", model))
 
@@ -501,7 +531,7 @@ class ModalModel:
                 tower = nodes_of(tower_nodes, "tower")
                 mode_types = classify_modes(model, modes, deck_nodes=deck, tower_nodes=tower).types
         zeta = np.broadcast_to(np.asarray(damping, dtype=float), (modes.n_modes,)).copy()
-        meta = dict(metadata or {})
+        meta = dict(meta_case, **dict(metadata or {}))
         meta.setdefault("source", f"StructureModel {model.name!r}")
         meta["fe_load_nodes"] = [int(n) for n in load]
         return cls(

@@ -95,8 +95,8 @@ def plot_model(
     view : {"xz", "xy", "yz"}
         Elevation (x–z), plan (x–y) or cross-section (y–z).
     scale : float, optional
-        [m per modal unit] displacement scale; default 8 % of the model size over the largest
-        translation.
+        [m per modal unit] displacement scale; default 6 % of the extent of the plotted plane
+        over the largest in-plane translation.
     ax : matplotlib Axes, optional
         Default a new figure.
 
@@ -131,8 +131,9 @@ def plot_model(
         if not 0 <= mode < modes.n_modes:
             raise ConfigurationError(expected_given("mode", f"0..{modes.n_modes - 1}", mode))
         u = modes.shapes[:, :3, mode]
-        size = np.ptp(xyz, axis=0).max()
-        s = 0.08 * size / max(np.abs(u).max(), 1e-300) if scale is None else float(scale)
+        # scale with the extent of the plotted plane and the motion within it
+        size = np.ptp(xyz[:, [i, j]], axis=0).max()
+        s = 0.06 * size / max(np.abs(u[:, [i, j]]).max(), 1e-300) if scale is None else float(scale)
         dxyz = xyz + s * u
         if beams.size:
             ax.add_collection(LineCollection(segs(dxyz, beams), colors="tab:red", linewidths=1.3))

@@ -254,7 +254,11 @@ def cable_groups() -> dict[str, CableGroup]:
 
 
 def table63() -> list[dict[str, Any]]:
-    """Table 6.3 rows: order, case-1 and case-2 frequencies [Hz], description, category."""
+    """Table 6.3 rows: order, case-1 and case-2 frequencies [Hz], description, category.
+
+    Only the two frequency columns are used; the printed "Deference" column is not (its "56"
+    for mode 2 means 5.6 %, ERRATA 13). ``accept`` lists the model types that match the row.
+    """
     rows = []
     for r in _package_csv("qingzhou_modes.csv"):
         d = r["description"].lower()
@@ -330,7 +334,36 @@ class DeckLayout:
 
 @dataclass(frozen=True)
 class QingzhouGeometry:
-    """Assumed geometry of the model (see the module docstring). Lengths in [m]."""
+    """Assumed geometry of the model (see the module docstring). Lengths in [m].
+
+    Parameters
+    ----------
+    deck : DeckLayout
+        The composite deck's assumed dimensions.
+    first_anchor : float
+        [m] distance from the tower to the deck anchorage of C1 and S1.
+    main_spacing : float
+        [m] spacing of the main-span deck anchorages.
+    side_spacings : tuple of float
+        [m] the 20 spacings of the side-span deck anchorages, from S1 outwards.
+    tower_anchor_y : float
+        [m] |y| of the two cable planes at the tower column.
+    tower_anchor_lowest, tower_anchor_step : float
+        [m] height above the deck of the C1/S1 tower anchorage, and the vertical spacing.
+    tower_base_y, crossbeam_y : float
+        [m] |y| of the tower legs at the base and at the lower cross-beam.
+    crossbeam_below_deck, apex_above_deck : float
+        [m] the lower cross-beam below the deck, and the point where the legs merge above it.
+    lower_leg, upper_leg, column : (float, float, float)
+        [m] hollow boxes (transverse width, longitudinal width, wall) of the legs below and above
+        the cross-beam and of the single upper column.
+    crossbeam : (float, float, float)
+        [m] (depth, width, wall) of the lower cross-beam.
+    end_spring : float
+        [N/m] longitudinal spring at each end joint (Pier 0, Pier 5).
+    max_deck_element : float
+        [m] longest spine element (intervals between nodes are subdivided).
+    """
 
     deck: DeckLayout = field(default_factory=DeckLayout)
     first_anchor: float = 25.75
@@ -725,10 +758,18 @@ class QingzhouBridge:
         y < 0); ``"S"`` cables are in the side spans.
     cable_group : numpy.ndarray
         Table 6.1 group (1–8) of each truss.
+    tower_tops : (int, int)
+        Top nodes of the two towers.
+    deck_anchor_nodes : numpy.ndarray
+        Girder node of each stay's deck anchorage, shape (168,).
     deck : DeckSectionDerivation
         The spine section derivation.
+    parameters, geometry : QingzhouParameters, QingzhouGeometry
+        What the model was built with.
     equilibrium : Equilibrium or None
         The zero-displacement dead-load state (case 1 uses its member forces).
+    timings : dict
+        [s] ``build_seconds`` and ``prestress_seconds``.
     """
 
     model: StructureModel
