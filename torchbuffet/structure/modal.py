@@ -15,6 +15,14 @@ consistent (Hermitian) aeroelastic element matrices need the rotations, which FE
 Modal matrices follow from the generalised masses m_n: M = diag(m_n), K = diag(m_n ω_n²) and
 C = diag(2 ζ_n ω_n m_n), with ω_n = 2π f_n. Mass-normalised shapes have m_n = 1.
 
+From an FE model
+----------------
+:meth:`ModalModel.from_fe` takes a :class:`~torchbuffet.structure.fe.StructureModel` (or a bridge
+preset with ``case=``), solves or receives its mass-normalised modes and samples them at the load
+nodes: (p, h, θ) = (u_y, u_z, θ_x), ``longitudinal`` = u_x, ``rotations`` = (θ_y, θ_z), with the
+mode types of :func:`~torchbuffet.structure.classify.classify_modes`.
+:meth:`ModalModel.plot_shapes` draws the deck components along x.
+
 Files
 -----
 :meth:`ModalModel.save` writes ``<stem>.npz`` (arrays, loaded with ``allow_pickle=False``) and
@@ -405,6 +413,147 @@ class ModalModel:
             metadata=header.get("metadata", {}),
             **arrays,
         )
+
+    # ------------------------------------------------------------------ from an FE model
+    @classmethod
+    def from_fe(
+        cls,
+        model: Any,
+        *,
+        n_modes: int | None = None,
+        f_max: float | None = None,
+        load_nodes: Sequence[int] | np.ndarray | str | None = None,
+        prestress: Any = None,
+        modes: Any = None,
+        damping: float | Sequence[float] | np.ndarray = 0.0,
+        mode_types: Sequence[str] | None = None,
+        deck_nodes: Sequence[int] | np.ndarray | str | None = None,
+        tower_nodes: Sequence[int] | np.ndarray | str | None = None,
+        tributary_lengths: Sequence[float] | np.ndarray | None = None,
+        case: int | None = None,
+        name: str = "",
+        metadata: Mapping[str, Any] | None = None,
+    ) -> ModalModel:
+        """Modes of a :class:`~torchbuffet.structure.fe.StructureModel` at its deck load points.
+
+        Parameters
+        ----------
+        model : StructureModel or bridge preset
+            The FE model (its deck along +x at the load points), or, with ``case``, a bridge
+            preset such as :class:`~torchbuffet.structure.bridges.qingzhou.QingzhouBridge`.
+        n_modes : int, optional
+            Number of modes (the n lowest); with ``f_max`` an upper bound.
+        f_max : float, optional
+            [Hz] keep the modes with f <= f_max.
+        load_nodes : sequence of int or str, optional
+            The load-point nodes (or the name of a node group); default the group
+            ``"load_points"``. They are sorted by x.
+        prestress : Equilibrium or MemberForces, optional
+            A prestressed state: the modes are those of K + K_G(N) (``case 1`` of the Qingzhou
+            preset). Default: elastic K.
+        modes : ModeSet, optional
+            Modes computed before (then ``n_modes``, ``f_max`` and ``prestress`` are unused).
+        damping : float or sequence of float, optional
+            [-] modal damping ratios (a scalar applies to every mode); see :meth:`with_rayleigh`.
+        mode_types : sequence of str, optional
+            Types of the modes; default from :func:`~torchbuffet.structure.classify.classify_modes`
+            when ``deck_nodes`` (default the group ``"deck"``) are known, else ``"unknown"``.
+        deck_nodes, tower_nodes : sequence of int or str, optional
+            Node sets for the classification (default the groups ``"deck"`` and ``"tower"``).
+        tributary_lengths : sequence of float, optional
+            [m] default from the x coordinates (:func:`tributary_lengths`).
+        case : {1, 2}, optional
+            With a bridge preset: 1 = prestressed (K + K_G at its dead-load equilibrium), 2 =
+            elastic K; the preset's load points are the default ``load_nodes``.
+        name : str, optional
+            Label.
+        metadata : mapping, optional
+            Extra provenance (JSON-serialisable).
+
+        Returns
+        -------
+        ModalModel
+            Shapes (p, h, θ) = (u_y, u_z, θ_x), ``longitudinal`` = u_x and ``rotations`` =
+            (θ_y, θ_z) at the load points; for a beam along +x, θ_z = du_y/dx and
+            θ_y = −du_z/dx. Generalised masses are those of the FE modes (1: mass-normalised).
+        """
+        from .classify import classify_modes
+        from .fe import MemberForces, ModeSet, StructureModel, modal_analysis
+
+        if case is not None:
+            # a bridge preset (e.g. QingzhouBridge): its model, load points and case forces
+            if not (hasattr(model, "model") and callable(getattr(model, "forces", None))):
+                raise ConfigurationError(
+                    expected_given(
+                        "model with case=", "a bridge preset such as QingzhouBridge", model
+                    )
+                )
+            if prestress is not None:
+                raise ConfigurationError("from_fe: give either case= (with a bridge) or prestress=")
+            prestress = model.forces(case)
+            if load_nodes is None:
+                load_nodes = getattr(model, "load_nodes", None)
+            model = model.model
+            meta_case = {"case": int(case)}
+        else:
+            meta_case = {}
+        if not isinstance(model, StructureModel):
+            raise ConfigurationError(expected_given("model", "a StructureModel", model))
+
+        def nodes_of(spec, default):
+            if spec is None:
+                spec = default
+                if spec not in model.groups:
+                    return None
+            if isinstance(spec, str):
+                return model.group(spec)
+            return np.asarray(spec, dtype=int)
+
+        load = nodes_of(load_nodes, "load_points")
+        if load is None or load.size == 0:
+            raise ConfigurationError(
+                expected_given("load_nodes", "node numbers or a node group name", load_nodes)
+            )
+        if modes is None:
+            forces = getattr(prestress, "forces", prestress)
+            if forces is not None and not isinstance(forces, MemberForces):
+                raise ConfigurationError(
+                    expected_given("prestress", "an Equilibrium or MemberForces", prestress)
+                )
+            modes = modal_analysis(model, n_modes=n_modes, f_max=f_max, forces=forces)
+        elif not isinstance(modes, ModeSet):
+            raise ConfigurationError(expected_given("modes", "a ModeSet", modes))
+        load = load[np.argsort(model.coordinates[load, 0], kind="stable")]
+        phi = modes.at(load)  # (n_pts, 6, n_modes)
+        if mode_types is None:
+            deck = nodes_of(deck_nodes, "deck")
+            if deck is not None:
+                tower = nodes_of(tower_nodes, "tower")
+                mode_types = classify_modes(model, modes, deck_nodes=deck, tower_nodes=tower).types
+        zeta = np.broadcast_to(np.asarray(damping, dtype=float), (modes.n_modes,)).copy()
+        meta = dict(meta_case, **dict(metadata or {}))
+        meta.setdefault("source", f"StructureModel {model.name!r}")
+        meta["fe_load_nodes"] = [int(n) for n in load]
+        return cls(
+            frequencies=modes.frequencies,
+            damping_ratios=zeta,
+            shapes=phi[:, [1, 2, 3], :],
+            coordinates=model.coordinates[load],
+            tributary_lengths=tributary_lengths,
+            generalised_masses=modes.generalised_masses,
+            longitudinal=phi[:, 0, :],
+            rotations=phi[:, [4, 5], :],
+            mode_types=None if mode_types is None else tuple(mode_types),
+            name=name,
+            metadata=meta,
+        )
+
+    # ------------------------------------------------------------------ plots
+    def plot_shapes(self, modes: Sequence[int] | None = None, *, ax: Any = None, **kwargs: Any):
+        """Deck components along x of some modes (see :mod:`torchbuffet.structure.plotting`)."""
+        from .plotting import plot_deck_shapes
+
+        return plot_deck_shapes(self, modes, ax=ax, **kwargs)
 
     # ------------------------------------------------------------------ CSV exchange
     def to_csv(self, directory: str | Path) -> tuple[Path, Path]:
