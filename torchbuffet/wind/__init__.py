@@ -1,1 +1,37 @@
-"""Turbulent wind fields: mean profiles, spectra, coherence, covariance, AR and SRM generators."""
+"""Turbulent wind fields: mean profiles, spectra, coherence, covariance, AR and SRM generators.
+
+Conventions: PSDs one-sided in Hz; the global frame has x along the deck, y downwind, z up; u is
+the along-wind and w the vertical fluctuation [m/s]; time series are (n_t, batch, n_pts).
+
+Typical use::
+
+    from torchbuffet.wind import WindField, WindSimulator
+
+    wind = WindField.qingzhou(U=42.0)
+    sim = WindSimulator.from_field(wind, dt=0.1)          # AR orders by the fidelity criterion
+    for u, w in sim.stream(batch=64, n_t=4096, seed=1):   # chunks (n_chunk, 64, 87)
+        ...
+"""
+
+from .ar import ARModel, OrderSelection, select_order
+from .coherence import COHERENCE
+from .field import WindField, WindSimulator, simulate_wind
+from .profile import LogProfile, PowerProfile
+from .spectra import ALONG_WIND_SPECTRA, SPECTRA, VERTICAL_SPECTRA
+from .srm import SRMGenerator
+
+__all__ = [
+    "ALONG_WIND_SPECTRA",
+    "COHERENCE",
+    "SPECTRA",
+    "VERTICAL_SPECTRA",
+    "ARModel",
+    "LogProfile",
+    "OrderSelection",
+    "PowerProfile",
+    "SRMGenerator",
+    "WindField",
+    "WindSimulator",
+    "select_order",
+    "simulate_wind",
+]

@@ -1,0 +1,504 @@
+"""Statistics of simulated time series: spectra, correlations, coherence, normality, moments.
+
+Conventions
+-----------
+* Time series are time-major, ``x`` of shape (n_t, batch, n) (numpy arrays or torch tensors),
+  sampled at ``dt`` [s]; a (n_t, n) array is treated as batch 1. Ensemble estimates average over
+  the batch (independent realisations) as well as over time.
+* PSDs are one-sided in Hz, [x²/Hz] (``scipy.signal.welch`` with ``scaling="density"``), so
+  ``∫ S df`` is the variance.
+* Correlation functions are R_ij(k) = E[x_i(t + kΔt) x_j(t)] (the convention of
+  :mod:`torchbuffet.wind.ar`), estimated about zero (the processes have zero mean), with the
+  unbiased 1/(n_t − |k|) normalisation; targets come from (4.7) through
+  :meth:`WindField.covariance <torchbuffet.wind.WindField.covariance>` (see
+  :func:`correlation_target`).
+* Coherence is the root coherence |S_ij| / √(S_ii S_jj) of ensemble-averaged Welch spectra, the
+  quantity of the thesis's (3.19)–(4.9).
+
+References
+----------
+J. S. Bendat and A. G. Piersol, *Random Data*, 4th ed., Wiley, 2010, Ch. 8–9 and 11.
+P. D. Welch, IEEE Trans. Audio Electroacoust. 15 (1967) 70–73.
+T. F. Chan, G. H. Golub and R. J. LeVeque, "Algorithms for computing the sample variance",
+Am. Stat. 37 (1983) 242–247.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from scipy import signal, stats
+
+from .._checks import positive, positive_int
+from ..errors import ConfigurationError, ShapeError, expected_given
+
+__all__ = [
+    "CoherenceEstimate",
+    "CorrelationEstimate",
+    "NormalityCheck",
+    "PSDEstimate",
+    "RunningMoments",
+    "correlation",
+    "correlation_target",
+    "ensemble_coherence",
+    "normality",
+    "welch_csd",
+    "welch_psd",
+]
+
+
+def _series(x, what: str = "x") -> np.ndarray:
+    """(n_t, batch, n) float array from numpy / torch input; (n_t, n) becomes batch 1."""
+    if isinstance(x, torch.Tensor):
+        x = x.detach().cpu().numpy()
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 2:
+        x = x[:, None, :]
+    if x.ndim != 3:
+        raise ShapeError(f"{what}: expected shape (n_t, batch, n) or (n_t, n), got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ConfigurationError(expected_given(what, "finite values", x))
+    return x
+
+
+def _pairs(pairs, n: int) -> np.ndarray:
+    p = np.asarray(pairs, dtype=int).reshape(-1, 2)
+    if p.size and (p.min() < 0 or p.max() >= n):
+        raise ConfigurationError(expected_given("pairs", f"point indices in [0, {n})", p))
+    return p
+
+
+def _nperseg(nperseg: int | None, n_t: int) -> int:
+    return min(n_t, 512 if nperseg is None else positive_int("nperseg", nperseg))
+
+
+@dataclass(frozen=True, eq=False)
+class PSDEstimate:
+    """Ensemble Welch estimate of one-sided auto-spectra.
+
+    Attributes
+    ----------
+    f : numpy.ndarray
+        [Hz] frequencies, shape (n_f,).
+    psd : numpy.ndarray
+        [x²/Hz] one-sided PSD, shape (n_f, n).
+    n_averages : int
+        Number of realisations averaged (each already a Welch average of segments).
+    """
+
+    f: np.ndarray
+    psd: np.ndarray
+    n_averages: int
+
+    def plot(self, point: int = 0, *, target=None, ax=None, label: str = "simulated"):
+        """Plot the estimate at ``point`` on log axes, with an optional target (f, S) pair."""
+        import matplotlib.pyplot as plt
+
+        ax = ax or plt.gca()
+        keep = self.f > 0
+        ax.loglog(self.f[keep], self.psd[keep, point], lw=0.8, label=label)
+        if target is not None:
+            ft, St = target
+            ax.loglog(ft, St, "k--", lw=1.2, label="target")
+        ax.set_xlabel("f [Hz]")
+        ax.set_ylabel("S [m²/s²/Hz]")
+        ax.legend()
+        return ax
+
+
+def welch_psd(x, dt: float, *, nperseg: int | None = None, window: str = "hann") -> PSDEstimate:
+    """Ensemble-averaged Welch PSD of each component.
+
+    Parameters
+    ----------
+    x : array_like or torch.Tensor
+        Series, shape (n_t, batch, n).
+    dt : float
+        [s] sampling interval.
+    nperseg : int, optional
+        Segment length (default min(512, n_t)); 50 % overlap.
+    window : str, optional
+        Window name for :func:`scipy.signal.welch`.
+
+    Returns
+    -------
+    PSDEstimate
+    """
+    x = _series(x)
+    dt = positive("dt [s]", dt)
+    f, S = signal.welch(x, fs=1.0 / dt, window=window, nperseg=_nperseg(nperseg, len(x)), axis=0)
+    return PSDEstimate(f=f, psd=S.mean(axis=1), n_averages=x.shape[1])
+
+
+def welch_csd(
+    x, dt: float, pairs, *, nperseg: int | None = None, window: str = "hann"
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ensemble-averaged one-sided cross-spectra of point pairs.
+
+    Returns
+    -------
+    f : numpy.ndarray
+        [Hz] (n_f,).
+    csd : numpy.ndarray
+        [x²/Hz] complex, (n_f, n_pairs), S_ij for each pair (i, j).
+    """
+    x = _series(x)
+    p = _pairs(pairs, x.shape[2])
+    f, S = signal.csd(
+        x[:, :, p[:, 0]],
+        x[:, :, p[:, 1]],
+        fs=1.0 / positive("dt [s]", dt),
+        window=window,
+        nperseg=_nperseg(nperseg, len(x)),
+        axis=0,
+    )
+    return f, S.mean(axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class CoherenceEstimate:
+    """Ensemble root coherence of point pairs.
+
+    Attributes
+    ----------
+    f : numpy.ndarray
+        [Hz] (n_f,).
+    coherence : numpy.ndarray
+        [-] |S_ij| / √(S_ii S_jj), shape (n_f, n_pairs).
+    pairs : numpy.ndarray
+        (n_pairs, 2).
+    """
+
+    f: np.ndarray
+    coherence: np.ndarray
+    pairs: np.ndarray
+
+    def plot(self, k: int = 0, *, target=None, ax=None):
+        """Plot pair ``k`` against f, with an optional target (f, coh) pair."""
+        import matplotlib.pyplot as plt
+
+        ax = ax or plt.gca()
+        i, j = self.pairs[k]
+        ax.semilogx(self.f[1:], self.coherence[1:, k], lw=0.8, label=f"simulated ({i}, {j})")
+        if target is not None:
+            ax.semilogx(*target, "k--", label="target")
+        ax.set_xlabel("f [Hz]")
+        ax.set_ylabel("coherence [-]")
+        ax.legend()
+        return ax
+
+
+def ensemble_coherence(
+    x, dt: float, pairs, *, nperseg: int | None = None, window: str = "hann"
+) -> CoherenceEstimate:
+    """Root coherence of point pairs from batch-averaged Welch auto- and cross-spectra."""
+    x = _series(x)
+    p = _pairs(pairs, x.shape[2])
+    f, X = welch_csd(x, dt, p, nperseg=nperseg, window=window)
+    S = welch_psd(x, dt, nperseg=nperseg, window=window).psd
+    coh = np.abs(X) / np.sqrt(S[:, p[:, 0]] * S[:, p[:, 1]])
+    return CoherenceEstimate(f=f, coherence=coh, pairs=p)
+
+
+@dataclass(frozen=True, eq=False)
+class CorrelationEstimate:
+    """Ensemble correlation functions R_ij(k) = E[x_i(t + kΔt) x_j(t)].
+
+    Attributes
+    ----------
+    lags : numpy.ndarray
+        [s] lags kΔt, k = −max_lag … max_lag, shape (2 max_lag + 1,).
+    correlation : numpy.ndarray
+        [x²] shape (2 max_lag + 1, n_pairs).
+    pairs : numpy.ndarray
+        (n_pairs, 2).
+    """
+
+    lags: np.ndarray
+    correlation: np.ndarray
+    pairs: np.ndarray
+
+    def plot(self, k: int = 0, *, target=None, ax=None, label: str | None = None):
+        """Plot pair ``k`` against the lag, with an optional target (lags, R) pair."""
+        import matplotlib.pyplot as plt
+
+        ax = ax or plt.gca()
+        i, j = self.pairs[k]
+        ax.plot(self.lags, self.correlation[:, k], lw=0.9, label=label or f"R_{i}{j} simulated")
+        if target is not None:
+            ax.plot(*target, "k--", lw=1.0, label=f"R_{i}{j} target (4.7)")
+        ax.set_xlabel("τ [s]")
+        ax.set_ylabel("R [m²/s²]")
+        ax.legend()
+        return ax
+
+
+def correlation(x, max_lag: int, pairs, *, dt: float = 1.0) -> CorrelationEstimate:
+    """Unbiased ensemble estimate of R_ij(kΔt) about zero, by FFT.
+
+    Parameters
+    ----------
+    x : array_like or torch.Tensor
+        Series, shape (n_t, batch, n).
+    max_lag : int
+        Largest |k| (< n_t).
+    pairs : array_like
+        (n_pairs, 2) point pairs (i, j); (i, i) gives auto-correlations.
+    dt : float, optional
+        [s] sampling interval, to express the lags in seconds.
+
+    Returns
+    -------
+    CorrelationEstimate
+    """
+    x = _series(x)
+    n_t = x.shape[0]
+    max_lag = positive_int("max_lag", max_lag)
+    if max_lag >= n_t:
+        raise ConfigurationError(expected_given("max_lag", f"< n_t = {n_t}", max_lag))
+    p = _pairs(pairs, x.shape[2])
+    n_fft = 1 << (2 * n_t - 1).bit_length()
+    X = np.fft.rfft(x, n=n_fft, axis=0)
+    # Σ_t x_i(t + k) x_j(t) for k >= 0 and < 0, averaged over the batch.
+    c = np.fft.irfft(X[:, :, p[:, 0]] * np.conj(X[:, :, p[:, 1]]), n=n_fft, axis=0).mean(axis=1)
+    k = np.arange(-max_lag, max_lag + 1)
+    R = c[k % n_fft] / (n_t - np.abs(k))[:, None]
+    return CorrelationEstimate(lags=k * positive("dt [s]", dt), correlation=R, pairs=p)
+
+
+def correlation_target(
+    wind, component: str, dt: float, max_lag: int, pairs, *, f_max="nyquist"
+) -> tuple[np.ndarray, np.ndarray]:
+    """Target correlation functions from (4.7) at lags −max_lag … max_lag.
+
+    Parameters
+    ----------
+    wind : WindField
+        Field whose covariances are the target.
+    component : str
+        "u" or "w".
+    dt : float
+        [s] time step.
+    max_lag : int
+        Largest |k|.
+    pairs : array_like
+        (n_pairs, 2).
+    f_max : optional
+        Covariance convention (must match the simulation's, ERRATA 15).
+
+    Returns
+    -------
+    lags : numpy.ndarray
+        [s] (2 max_lag + 1,).
+    R : numpy.ndarray
+        [m²/s²] (2 max_lag + 1, n_pairs), using R_ij(−k) = R_ji(k).
+    """
+    p = _pairs(pairs, wind.n_pts)
+    C = wind.covariance(component, dt, max_lag, f_max=f_max)
+    k = np.arange(-max_lag, max_lag + 1)
+    pos = C[np.abs(k)]
+    R = np.where((k >= 0)[:, None], pos[:, p[:, 0], p[:, 1]], pos[:, p[:, 1], p[:, 0]])
+    return k * dt, R
+
+
+@dataclass(frozen=True, eq=False)
+class NormalityCheck:
+    """Normal probability plot data and the Kolmogorov–Smirnov statistic of a sample.
+
+    Attributes
+    ----------
+    theoretical : numpy.ndarray
+        Standard-normal quantiles of the plotting positions, shape (n,).
+    ordered : numpy.ndarray
+        The standardised sample, sorted, shape (n,).
+    slope, intercept, r : float
+        Least-squares line of ``ordered`` on ``theoretical`` and its correlation coefficient.
+    ks_statistic : float
+        sup |F_n − Φ| of the standardised sample.
+    ks_pvalue : float
+        Its p-value **for independent samples**; successive samples of a time series are
+        correlated, so it is only indicative (use the statistic, or thin the series).
+    n : int
+        Sample size.
+    """
+
+    theoretical: np.ndarray
+    ordered: np.ndarray
+    slope: float
+    intercept: float
+    r: float
+    ks_statistic: float
+    ks_pvalue: float
+    n: int
+
+    def plot(self, ax=None, *, max_points: int = 2000):
+        """Normal probability plot (Fig. 4.6): '+' samples and the reference line."""
+        import matplotlib.pyplot as plt
+
+        ax = ax or plt.gca()
+        step = max(1, self.n // max_points)
+        ax.plot(self.theoretical[::step], self.ordered[::step], "+", ms=4, label="simulated")
+        t = np.array([self.theoretical[0], self.theoretical[-1]])
+        ax.plot(t, t, "r-", label="standard normal")
+        ax.set_xlabel("standard normal quantile [-]")
+        ax.set_ylabel("standardised sample [-]")
+        ax.set_title(f"KS statistic {self.ks_statistic:.4f}")
+        ax.legend()
+        return ax
+
+
+def normality(sample, *, max_samples: int = 200_000) -> NormalityCheck:
+    """Normality check of a (flattened) sample, standardised by its own mean and std.
+
+    Parameters
+    ----------
+    sample : array_like or torch.Tensor
+        Any shape; flattened.
+    max_samples : int, optional
+        A larger sample is thinned to about this many evenly spaced values (bounds the sort).
+
+    Returns
+    -------
+    NormalityCheck
+    """
+    if isinstance(sample, torch.Tensor):
+        sample = sample.detach().cpu().numpy()
+    x = np.asarray(sample, dtype=float).ravel()
+    if x.size < 8 or not np.all(np.isfinite(x)):
+        raise ConfigurationError(expected_given("sample", "at least 8 finite values", x))
+    if x.size > max_samples:
+        x = x[:: int(np.ceil(x.size / max_samples))]
+    z = (x - x.mean()) / x.std()
+    (osm, osr), (slope, intercept, r) = stats.probplot(z, dist="norm")
+    ks = stats.kstest(z, "norm")
+    return NormalityCheck(
+        theoretical=osm,
+        ordered=osr,
+        slope=float(slope),
+        intercept=float(intercept),
+        r=float(r),
+        ks_statistic=float(ks.statistic),
+        ks_pvalue=float(ks.pvalue),
+        n=int(z.size),
+    )
+
+
+class RunningMoments:
+    """Per-realisation running mean, RMS, standard deviation and max |x| of a stream.
+
+    Feed chunks of shape (n_chunk, batch, ...) with :meth:`update`; statistics are over time for
+    each realisation and each trailing index, shape (batch, ...). The mean and the second central
+    moment are merged chunk by chunk with Chan's pairwise formula (stable for long streams), and
+    all accumulators are float64 whatever the input dtype.
+
+    Parameters
+    ----------
+    device : str or torch.device, optional
+        Device of the accumulators.
+
+    Attributes
+    ----------
+    count : int
+        Number of time steps seen.
+    """
+
+    def __init__(self, device: str | torch.device = "cpu"):
+        self.device = torch.device(device)
+        self.count = 0
+        self._mean: torch.Tensor | None = None
+        self._m2: torch.Tensor | None = None
+        self._sumsq: torch.Tensor | None = None
+        self._max: torch.Tensor | None = None
+
+    def update(self, chunk) -> RunningMoments:
+        """Add a chunk (n_chunk, batch, ...) (torch tensor or numpy array); returns self."""
+        x = torch.as_tensor(chunk).to(device=self.device, dtype=torch.float64)
+        if x.ndim < 2:
+            raise ShapeError(f"chunk: expected shape (n_chunk, batch, ...), got {tuple(x.shape)}")
+        if self._mean is not None and x.shape[1:] != self._mean.shape:
+            raise ShapeError(
+                f"chunk: expected shape (n_chunk, {', '.join(map(str, self._mean.shape))}), "
+                f"got {tuple(x.shape)}"
+            )
+        n_b = x.shape[0]
+        if n_b == 0:
+            return self
+        mean_b = x.mean(0)
+        m2_b = ((x - mean_b) ** 2).sum(0)
+        sumsq_b = (x * x).sum(0)
+        max_b = x.abs().amax(0)
+        if self._mean is None:
+            self._mean, self._m2, self._sumsq, self._max = mean_b, m2_b, sumsq_b, max_b
+            self.count = n_b
+            return self
+        n_a = self.count
+        n = n_a + n_b
+        delta = mean_b - self._mean
+        self._mean = self._mean + delta * (n_b / n)
+        self._m2 = self._m2 + m2_b + delta**2 * (n_a * n_b / n)
+        self._sumsq = self._sumsq + sumsq_b
+        self._max = torch.maximum(self._max, max_b)
+        self.count = n
+        return self
+
+    def merge(self, other: RunningMoments) -> RunningMoments:
+        """Combine with the statistics of the *following* part of the same realisations."""
+        if other._mean is None:
+            return self
+        if self._mean is None:
+            self.count, self._mean, self._m2 = other.count, other._mean, other._m2
+            self._sumsq, self._max = other._sumsq, other._max
+            return self
+        n_a, n_b = self.count, other.count
+        n = n_a + n_b
+        delta = other._mean - self._mean
+        self._mean = self._mean + delta * (n_b / n)
+        self._m2 = self._m2 + other._m2 + delta**2 * (n_a * n_b / n)
+        self._sumsq = self._sumsq + other._sumsq
+        self._max = torch.maximum(self._max, other._max)
+        self.count = n
+        return self
+
+    def _need(self) -> None:
+        if self._mean is None:
+            raise ConfigurationError(expected_given("RunningMoments", "at least one chunk", 0))
+
+    @property
+    def mean(self) -> torch.Tensor:
+        """Time mean per realisation, shape (batch, ...)."""
+        self._need()
+        return self._mean
+
+    @property
+    def var(self) -> torch.Tensor:
+        """Variance about the mean (1/n), shape (batch, ...)."""
+        self._need()
+        return self._m2 / self.count
+
+    @property
+    def std(self) -> torch.Tensor:
+        """Standard deviation about the mean (1/n), shape (batch, ...)."""
+        return self.var.sqrt()
+
+    @property
+    def rms(self) -> torch.Tensor:
+        """Root mean square about zero, shape (batch, ...)."""
+        self._need()
+        return (self._sumsq / self.count).sqrt()
+
+    @property
+    def max_abs(self) -> torch.Tensor:
+        """Largest |x| seen, shape (batch, ...)."""
+        self._need()
+        return self._max
+
+    def summary(self) -> str:
+        """Ensemble averages of the per-realisation statistics."""
+        self._need()
+        return (
+            f"RunningMoments: {self.count} steps, batch {self._mean.shape[0]}; ensemble mean of "
+            f"mean {self.mean.mean():.4g}, std {self.std.mean():.4g}, rms {self.rms.mean():.4g}, "
+            f"max|x| {self.max_abs.mean():.4g}"
+        )

@@ -1,0 +1,739 @@
+"""Auto-spectra of the turbulence components (thesis Sections 3.3.3 and 3.3.5).
+
+Conventions
+-----------
+* PSDs are **one-sided in Hz**: ``∫_0^∞ S(f) df = σ²`` [m²/s²], S in [m²/s²/Hz] (the thesis's n is
+  our ``f``).
+* A spectrum is a callable ``S(f, z, U) -> (n_f, n_pts)`` of the frequencies ``f`` [Hz] (n_f,), the
+  heights ``z`` [m] (n_pts,) and the local mean speeds ``U`` [m/s] (n_pts,). Any user callable with
+  this signature is accepted wherever a registry name is; :func:`evaluate_spectrum` checks its
+  output (shape, finiteness, sign).
+* The built-in spectra are frozen dataclasses holding their parameters. ``from_profile(profile,
+  **options)`` builds one from a mean profile (:mod:`torchbuffet.wind.profile`) and the registries
+  :data:`ALONG_WIND_SPECTRA` and :data:`VERTICAL_SPECTRA` (together :data:`SPECTRA`) map names to
+  these classes. Each has a closed-form ``variance(z, U)`` (tested against quadrature).
+* All built-in forms are written so that they are finite at f = 0.
+
+Turbulence levels where a spectrum is normalised by σ² follow the thesis's intensities (3.6) and
+(3.8): σ_u = U/ln((z − z_d)/z0) and σ_w = 0.55 U/ln((z − z_d)/z0). Forms normalised by u*² use
+u* = κU/ln((z − z_d)/z0) (ERRATA 2: "lg" is ln).
+
+References
+----------
+Thesis Eqs. (3.10)–(3.17), (3.23), (6.1)–(6.2) with ERRATA 1 and 2.
+A. G. Davenport, "The spectrum of horizontal gustiness near the ground in high winds", Q. J. R.
+Meteorol. Soc. 87 (1961) 194–211.
+J. C. Kaimal et al., "Spectral characteristics of surface-layer turbulence", Q. J. R. Meteorol.
+Soc. 98 (1972) 563–589.
+H. A. Panofsky and J. A. Dutton, *Atmospheric Turbulence*, Wiley, 1984 (Lumley–Panofsky form).
+EN 1991-1-4:2005, Annex B (spectrum B.2, length scale (B.1)).
+ASCE 7-16, Section 26.11 (Kaimal form (3.13) with L_z = l (z/10 m)^ε̄).
+ESDU 85020 / T. von Kármán, PNAS 34 (1948) 530–539 (von Kármán forms).
+C. Dyrbye and S. O. Hansen, *Wind Loads on Structures*, Wiley, 1997 (L_w = L_u/12).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any, ClassVar, Protocol
+
+import numpy as np
+from scipy import integrate, special
+
+from .._checks import check_shape, finite_array, nonnegative, positive, reject_unknown
+from .._registry import Registry
+from ..errors import ConfigurationError, ShapeError, expected_given
+from .profile import KAPPA
+
+__all__ = [
+    "ALONG_WIND_SPECTRA",
+    "DAVENPORT_K_MATLAB",
+    "SPECTRA",
+    "VERTICAL_SPECTRA",
+    "Davenport",
+    "Eurocode",
+    "Kaimal",
+    "KaimalVertical",
+    "LumleyPanofsky",
+    "PanofskyPrinted",
+    "Spectrum",
+    "VonKarman",
+    "VonKarmanVertical",
+    "davenport_k_consistent",
+    "eurocode_length_scale",
+    "evaluate_spectrum",
+    "make_spectrum",
+    "spectrum_variance",
+]
+
+#: Davenport's surface drag coefficient K of the thesis's MATLAB code (Appendix 3, ERRATA 7).
+DAVENPORT_K_MATLAB = 0.00215
+
+#: Along-wind (u) spectra by name.
+ALONG_WIND_SPECTRA = Registry("along-wind spectrum")
+#: Vertical (w) spectra by name.
+VERTICAL_SPECTRA = Registry("vertical spectrum")
+#: Both registries by component, ``SPECTRA["u"]`` and ``SPECTRA["w"]``.
+SPECTRA = MappingProxyType({"u": ALONG_WIND_SPECTRA, "w": VERTICAL_SPECTRA})
+
+
+class Spectrum(Protocol):
+    """A one-sided auto-spectrum ``S(f [Hz] (n_f,), z [m] (n_pts,), U [m/s] (n_pts,))``.
+
+    Returns [m²/s²/Hz], shape (n_f, n_pts).
+    """
+
+    def __call__(self, f: np.ndarray, z: np.ndarray, U: np.ndarray) -> np.ndarray: ...
+
+
+def _args(f, z, U) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Check and broadcast (f, z, U) to (n_f, 1), (1, n_pts), (1, n_pts)."""
+    f = finite_array("f [Hz] frequencies", f, ndim=1)
+    if np.any(f < 0):
+        raise ConfigurationError(expected_given("f [Hz] frequencies", "values >= 0", f))
+    z = finite_array("z [m] heights", z, ndim=1)
+    U = finite_array("U [m/s] mean speeds", U, ndim=1)
+    check_shape("U [m/s] mean speeds", U, z.shape)
+    if np.any(z <= 0):
+        raise ConfigurationError(expected_given("z [m] heights", "values > 0", z))
+    if np.any(U <= 0):
+        raise ConfigurationError(expected_given("U [m/s] mean speeds", "values > 0", U))
+    return f[:, None], z[None, :], U[None, :]
+
+
+def _log_ratio(z: np.ndarray, z0: float, z_d: float) -> np.ndarray:
+    """ln((z − z_d)/z0), after checking z − z_d > z0 at every point."""
+    if np.any(z - z_d <= z0):
+        raise ConfigurationError(
+            expected_given("z [m] heights", f"z - z_d > z0 = {z0} m (z_d = {z_d} m)", z.ravel())
+        )
+    return np.log((z - z_d) / z0)
+
+
+def _integral_rational_power(a: float, b: float) -> float:
+    """∫_0^∞ dx / (1 + a x^b) = a^(−1/b) (π/b) / sin(π/b), for b > 1."""
+    return a ** (-1.0 / b) * (np.pi / b) / np.sin(np.pi / b)
+
+
+def _profile_z0(profile, name: str) -> tuple[float, float, float]:
+    """(z0, z_d, kappa) of a profile, with a clear error when it has no roughness length."""
+    z0 = getattr(profile, "z0", None)
+    if z0 is None:
+        raise ConfigurationError(
+            expected_given(f"profile for the {name} spectrum", "a profile with z0 [m]", profile)
+        )
+    return float(z0), float(getattr(profile, "z_d", 0.0)), float(getattr(profile, "kappa", KAPPA))
+
+
+def eurocode_length_scale(z, z0: float, *, z_min: float = 1.0) -> np.ndarray:
+    """Turbulence length scale of EN 1991-1-4 (B.1): L(z) = 300 (max(z, z_min)/200)^α [m].
+
+    α = 0.67 + 0.05 ln(z0) with z0 in metres.
+
+    Parameters
+    ----------
+    z : array_like
+        [m] heights.
+    z0 : float
+        [m] roughness length, > 0.
+    z_min : float, optional
+        [m] minimum height of EN 1991-1-4 Table 4.1 (default 1 m, terrain categories 0 and I).
+
+    Returns
+    -------
+    numpy.ndarray
+        [m] L(z), the shape of ``z``.
+    """
+    z0 = positive("z0 [m] roughness length", z0)
+    z_min = positive("z_min [m]", z_min)
+    z = np.maximum(np.asarray(z, dtype=float), z_min)
+    return 300.0 * (z / 200.0) ** (0.67 + 0.05 * np.log(z0))
+
+
+def davenport_k_consistent(z0: float, *, z_d: float = 0.0, kappa: float = KAPPA) -> float:
+    """Davenport's K consistent with the log law: K = (κ / ln((10 − z_d)/z0))².
+
+    With U10 = (u*/κ) ln((10 − z_d)/z0), Davenport's variance 6 K U10² becomes 6 u*², i.e.
+    σ_u = √6 u* ≈ 2.45 u*, the σ_u ≈ 2.5 u* of Section 3.3.1.
+
+    Parameters
+    ----------
+    z0 : float
+        [m] roughness length, 0 < z0 < 10 − z_d.
+    z_d : float, optional
+        [m] zero-plane displacement.
+    kappa : float, optional
+        [-] von Kármán's constant.
+
+    Returns
+    -------
+    float
+        [-] K (0.00335 for z0 = 0.01 m, 0.0154 for z0 = 0.4 m).
+    """
+    z0 = positive("z0 [m] roughness length", z0)
+    if 10.0 - z_d <= z0:
+        raise ConfigurationError(expected_given("z0 [m]", f"< 10 - z_d = {10 - z_d}", z0))
+    return float((kappa / np.log((10.0 - z_d) / z0)) ** 2)
+
+
+# --------------------------------------------------------------------------------------------
+# Along-wind spectra
+# --------------------------------------------------------------------------------------------
+
+
+@ALONG_WIND_SPECTRA.register("davenport")
+@dataclass(frozen=True)
+class Davenport:
+    """Davenport's along-wind spectrum (3.16), height-independent.
+
+    f S(f) / (K U10²) = 4 x² / (1 + x²)^(4/3),  x = L f / U10,  L = 1200 m  (ERRATA 1: x uses
+    U10, not U10² as printed in (6.1)), so S(f) = 4 K L U10 x / (1 + x²)^(4/3) and
+    σ_u² = 6 K U10².
+
+    The local ``z`` and ``U`` passed to the call are not used: Davenport's form depends only on
+    U10 (the thesis notes it "does not reflect the dependence of spectra on height").
+
+    Parameters
+    ----------
+    U10 : float
+        [m/s] mean speed at 10 m, > 0.
+    K : float
+        [-] surface drag coefficient, > 0 (the thesis quotes 0.003–0.03; see
+        :func:`davenport_k_consistent` and :data:`DAVENPORT_K_MATLAB`).
+    length : float, optional
+        [m] Davenport's length scale (default 1200 m).
+    """
+
+    U10: float
+    K: float
+    length: float = 1200.0
+    component: ClassVar[str] = "u"
+
+    def __post_init__(self) -> None:
+        positive("U10 [m/s]", self.U10)
+        positive("K [-] Davenport drag coefficient", self.K)
+        positive("length [m]", self.length)
+
+    @classmethod
+    def from_profile(cls, profile, *, K: float | str = "consistent", length: float = 1200.0):
+        """Build from a mean profile: U10 = ``profile.U10``.
+
+        ``K="consistent"`` uses :func:`davenport_k_consistent` of the profile's z0,
+        ``K="matlab"`` the MATLAB code's 0.00215 (ERRATA 7), a number is used as given.
+        """
+        if isinstance(K, str):
+            if K == "consistent":
+                z0, z_d, kappa = _profile_z0(profile, "Davenport (consistent K)")
+                K = davenport_k_consistent(z0, z_d=z_d, kappa=kappa)
+            elif K == "matlab":
+                K = DAVENPORT_K_MATLAB
+            else:
+                raise ConfigurationError(
+                    expected_given("K", "'consistent', 'matlab' or a number > 0", K)
+                )
+        return cls(U10=float(profile.U10), K=float(K), length=length)
+
+    def __call__(self, f, z, U) -> np.ndarray:
+        f, z, _ = _args(f, z, U)
+        x = self.length * f / self.U10
+        S = 4.0 * self.K * self.length * self.U10 * x / (1.0 + x * x) ** (4.0 / 3.0)
+        return np.broadcast_to(S, (f.shape[0], z.shape[1])).copy()
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] σ_u² = 6 K U10² at each point, shape (n_pts,)."""
+        _, z, _ = _args(np.zeros(1), z, U)
+        return np.full(z.shape[1], 6.0 * self.K * self.U10**2)
+
+
+@dataclass(frozen=True)
+class _SigmaSpectrum:
+    """Common parts of spectra normalised by σ² = (I U)² with I from (3.6) or (3.8)."""
+
+    z0: float
+    z_d: float = 0.0
+    _intensity_factor: ClassVar[float] = 1.0  # I = factor / ln((z − z_d)/z0)
+
+    def __post_init__(self) -> None:
+        positive("z0 [m] roughness length", self.z0)
+
+    def sigma2(self, z: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """[m²/s²] σ² = (I U)², broadcast shape of ``z`` and ``U``."""
+        return (self._intensity_factor * U / _log_ratio(z, self.z0, self.z_d)) ** 2
+
+
+@ALONG_WIND_SPECTRA.register("kaimal")
+@dataclass(frozen=True)
+class Kaimal(_SigmaSpectrum):
+    """Kaimal form of the American code (3.13).
+
+    f S(f) / σ_u² = 6.868 x / (1 + 10.302 x)^(5/3),  x = f L_z / U,  L_z = l (z/10 m)^ε̄,
+    with σ_u = U / ln((z − z_d)/z0) (3.6). The constants integrate to exactly σ_u².
+
+    Parameters
+    ----------
+    z0 : float
+        [m] roughness length.
+    z_d : float, optional
+        [m] zero-plane displacement.
+    l : float, optional
+        [m] integral length scale at 10 m (default 152.4 m, ASCE 7 exposure C).
+    epsilon : float, optional
+        [-] exponent ε̄ of the length scale (default 1/5, exposure C).
+    """
+
+    l: float = 152.4
+    epsilon: float = 0.2
+    component: ClassVar[str] = "u"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        positive("l [m] Kaimal length scale", self.l)
+        nonnegative("epsilon [-]", self.epsilon)
+
+    @classmethod
+    def from_profile(cls, profile, **options):
+        z0, z_d, _ = _profile_z0(profile, "Kaimal")
+        return cls(z0=z0, z_d=z_d, **options)
+
+    def __call__(self, f, z, U) -> np.ndarray:
+        f, z, U = _args(f, z, U)
+        L = self.l * (z / 10.0) ** self.epsilon
+        x = f * L / U
+        return self.sigma2(z, U) * (L / U) * 6.868 / (1.0 + 10.302 * x) ** (5.0 / 3.0)
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] σ_u² (the form integrates to 6.868·1.5/10.302 = 1 exactly), shape (n_pts,)."""
+        _, z, U = _args(np.zeros(1), z, U)
+        return self.sigma2(z, U)[0]
+
+
+@ALONG_WIND_SPECTRA.register("eurocode", "en1991")
+@dataclass(frozen=True)
+class Eurocode(_SigmaSpectrum):
+    """EN 1991-1-4 spectrum (3.11), (B.2).
+
+    f S(f) / σ_u² = 6.8 f_L / (1 + 10.2 f_L)^(5/3),  f_L = f L(z) / U,  with L(z) of
+    :func:`eurocode_length_scale` and σ_u = U / ln((z − z_d)/z0) (k_I = c0 = 1).
+
+    Parameters
+    ----------
+    z0 : float
+        [m] roughness length.
+    z_d : float, optional
+        [m] zero-plane displacement.
+    z_min : float, optional
+        [m] minimum height of the length scale (default 1 m).
+    """
+
+    z_min: float = 1.0
+    component: ClassVar[str] = "u"
+
+    @classmethod
+    def from_profile(cls, profile, **options):
+        z0, z_d, _ = _profile_z0(profile, "Eurocode")
+        return cls(z0=z0, z_d=z_d, **options)
+
+    def __call__(self, f, z, U) -> np.ndarray:
+        f, z, U = _args(f, z, U)
+        L = eurocode_length_scale(z, self.z0, z_min=self.z_min)
+        x = f * L / U
+        return self.sigma2(z, U) * (L / U) * 6.8 / (1.0 + 10.2 * x) ** (5.0 / 3.0)
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] σ_u² (6.8·1.5/10.2 = 1 exactly), shape (n_pts,)."""
+        _, z, U = _args(np.zeros(1), z, U)
+        return self.sigma2(z, U)[0]
+
+
+def _length_scale(spec, z: np.ndarray, z0: float, z_min: float, divisor: float) -> np.ndarray:
+    """A fixed length [m], a callable L(z), or (None) the EN 1991-1-4 scale / ``divisor``."""
+    if spec is None:
+        return eurocode_length_scale(z, z0, z_min=z_min) / divisor
+    if callable(spec):
+        L = np.broadcast_to(np.asarray(spec(z), dtype=float), z.shape)
+    else:
+        L = np.full(z.shape, float(spec))
+    if not np.all(np.isfinite(L)) or np.any(L <= 0):
+        raise ConfigurationError(expected_given("length_scale [m]", "finite values > 0", L))
+    return L
+
+
+@ALONG_WIND_SPECTRA.register("von_karman", "vonkarman")
+@dataclass(frozen=True)
+class VonKarman(_SigmaSpectrum):
+    """von Kármán's along-wind spectrum (ESDU form).
+
+    f S(f) / σ_u² = 4 f_L / (1 + 70.8 f_L²)^(5/6),  f_L = f L_u / U, σ_u from (3.6).
+    Its integral is σ_u² · 4 I, I = a^(−1/2) (√π/2) Γ(1/3)/Γ(5/6) with a = 70.8, i.e. 0.99974 σ_u²
+    (70.8 is the rounded value making it 1).
+
+    Parameters
+    ----------
+    z0 : float
+        [m] roughness length.
+    z_d : float, optional
+        [m] zero-plane displacement.
+    length_scale : float, callable or None, optional
+        [m] L_u^x: a number, a callable of z [m], or ``None`` for the EN 1991-1-4 L(z).
+    z_min : float, optional
+        [m] minimum height of the EN length scale.
+    """
+
+    length_scale: float | Callable[[np.ndarray], np.ndarray] | None = None
+    z_min: float = 1.0
+    component: ClassVar[str] = "u"
+    _a: ClassVar[float] = 70.8
+
+    @classmethod
+    def from_profile(cls, profile, **options):
+        z0, z_d, _ = _profile_z0(profile, "von Kármán")
+        return cls(z0=z0, z_d=z_d, **options)
+
+    def _L(self, z: np.ndarray) -> np.ndarray:
+        return _length_scale(self.length_scale, z, self.z0, self.z_min, 1.0)
+
+    def __call__(self, f, z, U) -> np.ndarray:
+        f, z, U = _args(f, z, U)
+        L = self._L(z)
+        x = f * L / U
+        return self.sigma2(z, U) * (L / U) * 4.0 / (1.0 + self._a * x * x) ** (5.0 / 6.0)
+
+    @classmethod
+    def normalised_variance(cls) -> float:
+        """∫ S df / σ² in closed form (≈ 0.99974)."""
+        a = cls._a
+        return 4.0 * np.sqrt(np.pi) / 2 * special.gamma(1 / 3) / special.gamma(5 / 6) / np.sqrt(a)
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] the integral of the spectrum, shape (n_pts,)."""
+        _, z, U = _args(np.zeros(1), z, U)
+        return self.sigma2(z, U)[0] * self.normalised_variance()
+
+
+# --------------------------------------------------------------------------------------------
+# Vertical spectra
+# --------------------------------------------------------------------------------------------
+
+
+@VERTICAL_SPECTRA.register("lumley_panofsky", "panofsky")
+@dataclass(frozen=True)
+class LumleyPanofsky:
+    """Lumley–Panofsky vertical spectrum (ERRATA 2), the thesis's (3.23)/(6.2) as intended.
+
+    f S_w(f) / u*² = 3.36 x / (1 + 10 x^(5/3)),  x = f z / U,  u* = κ U / ln((z − z_d)/z0),
+    which integrates to σ_w² ≈ 1.67 u*² (σ_w ≈ 1.29 u*, Section 3.3.1). With
+    ``form="printed"`` the form printed in (3.23) and (6.2) is used instead,
+    3.36 x / (1 + 10 x)^(5/3), which integrates to 0.504 u*² (see :class:`PanofskyPrinted`).
+
+    Parameters
+    ----------
+    z0 : float
+        [m] roughness length.
+    z_d : float, optional
+        [m] zero-plane displacement (default 0; (3.23) gives z_d = H0 − z0/κ, see
+        :func:`~torchbuffet.wind.profile.displacement_height`).
+    kappa : float, optional
+        [-] von Kármán's constant.
+    form : {"lumley_panofsky", "printed"}, optional
+        Which form (default the Lumley–Panofsky one).
+    """
+
+    z0: float
+    z_d: float = 0.0
+    kappa: float = KAPPA
+    form: str = "lumley_panofsky"
+    component: ClassVar[str] = "w"
+
+    def __post_init__(self) -> None:
+        positive("z0 [m] roughness length", self.z0)
+        if self.form not in ("lumley_panofsky", "printed"):
+            raise ConfigurationError(
+                expected_given("form", "'lumley_panofsky' or 'printed'", self.form)
+            )
+
+    @classmethod
+    def from_profile(cls, profile, *, H0: float | None = None, **options):
+        """Build from a profile; ``H0`` [m] sets z_d = H0 − z0/κ as in (3.23)."""
+        z0, z_d, kappa = _profile_z0(profile, "Lumley–Panofsky")
+        if H0 is not None:
+            z_d = float(H0) - z0 / kappa
+        return cls(z0=z0, z_d=z_d, kappa=kappa, **options)
+
+    def u_star2(self, z: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """[m²/s²] u*² at each point."""
+        return (self.kappa * U / _log_ratio(z, self.z0, self.z_d)) ** 2
+
+    def __call__(self, f, z, U) -> np.ndarray:
+        f, z, U = _args(f, z, U)
+        x = f * z / U
+        if self.form == "printed":
+            shape = 3.36 / (1.0 + 10.0 * x) ** (5.0 / 3.0)
+        else:
+            shape = 3.36 / (1.0 + 10.0 * x ** (5.0 / 3.0))
+        return self.u_star2(z, U) * (z / U) * shape
+
+    def normalised_variance(self) -> float:
+        """σ_w² / u*² in closed form: ≈ 1.673 (Lumley–Panofsky) or 0.504 (printed)."""
+        if self.form == "printed":
+            return 3.36 / 10.0 * 1.5
+        return 3.36 * _integral_rational_power(10.0, 5.0 / 3.0)
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] σ_w² at each point, shape (n_pts,)."""
+        _, z, U = _args(np.zeros(1), z, U)
+        return self.u_star2(z, U)[0] * self.normalised_variance()
+
+
+@VERTICAL_SPECTRA.register("panofsky_printed")
+@dataclass(frozen=True)
+class PanofskyPrinted(LumleyPanofsky):
+    """The vertical spectrum exactly as printed in (3.23)/(6.2): 3.36 x / (1 + 10 x)^(5/3).
+
+    It integrates to σ_w² ≈ 0.50 u*², below Section 3.3.1's σ_w ≈ 1.3–1.4 u* (ERRATA 2); kept as
+    a named option for reproducing the printed formula.
+    """
+
+    form: str = "printed"
+
+
+@VERTICAL_SPECTRA.register("kaimal")
+@dataclass(frozen=True)
+class KaimalVertical:
+    """Kaimal's vertical spectrum (1972): f S_w / u*² = 2.0 x / (1 + 5.3 x^(5/3)), x = f z / U.
+
+    It integrates to ≈ 1.457 u*² (σ_w ≈ 1.21 u*).
+
+    Parameters
+    ----------
+    z0 : float
+        [m] roughness length (for u* = κU/ln((z − z_d)/z0)).
+    z_d : float, optional
+        [m] zero-plane displacement.
+    kappa : float, optional
+        [-] von Kármán's constant.
+    """
+
+    z0: float
+    z_d: float = 0.0
+    kappa: float = KAPPA
+    component: ClassVar[str] = "w"
+
+    def __post_init__(self) -> None:
+        positive("z0 [m] roughness length", self.z0)
+
+    @classmethod
+    def from_profile(cls, profile, **options):
+        z0, z_d, kappa = _profile_z0(profile, "Kaimal (vertical)")
+        return cls(z0=z0, z_d=z_d, kappa=kappa, **options)
+
+    def u_star2(self, z: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """[m²/s²] u*² at each point."""
+        return (self.kappa * U / _log_ratio(z, self.z0, self.z_d)) ** 2
+
+    def __call__(self, f, z, U) -> np.ndarray:
+        f, z, U = _args(f, z, U)
+        x = f * z / U
+        return self.u_star2(z, U) * (z / U) * 2.0 / (1.0 + 5.3 * x ** (5.0 / 3.0))
+
+    @staticmethod
+    def normalised_variance() -> float:
+        """σ_w² / u*² in closed form (≈ 1.457)."""
+        return 2.0 * _integral_rational_power(5.3, 5.0 / 3.0)
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] σ_w² at each point, shape (n_pts,)."""
+        _, z, U = _args(np.zeros(1), z, U)
+        return self.u_star2(z, U)[0] * self.normalised_variance()
+
+
+@VERTICAL_SPECTRA.register("von_karman", "vonkarman")
+@dataclass(frozen=True)
+class VonKarmanVertical(_SigmaSpectrum):
+    """von Kármán's vertical spectrum (ESDU form).
+
+    f S_w / σ_w² = 4 f_L (1 + 755.2 f_L²) / (1 + 283.2 f_L²)^(11/6),  f_L = f L_w / U, with
+    σ_w = 0.55 U / ln((z − z_d)/z0) (3.8) and by default L_w = L(z)/12 (EN 1991-1-4 length scale,
+    Dyrbye & Hansen's ratio).
+
+    Parameters
+    ----------
+    z0 : float
+        [m] roughness length.
+    z_d : float, optional
+        [m] zero-plane displacement.
+    length_scale : float, callable or None, optional
+        [m] L_w^x: a number, a callable of z [m], or ``None`` for L(z)/12.
+    z_min : float, optional
+        [m] minimum height of the EN length scale.
+    """
+
+    length_scale: float | Callable[[np.ndarray], np.ndarray] | None = None
+    z_min: float = 1.0
+    component: ClassVar[str] = "w"
+    _intensity_factor: ClassVar[float] = 0.55
+
+    @classmethod
+    def from_profile(cls, profile, **options):
+        z0, z_d, _ = _profile_z0(profile, "von Kármán (vertical)")
+        return cls(z0=z0, z_d=z_d, **options)
+
+    def __call__(self, f, z, U) -> np.ndarray:
+        f, z, U = _args(f, z, U)
+        L = _length_scale(self.length_scale, z, self.z0, self.z_min, 12.0)
+        x = f * L / U
+        x2 = x * x
+        return (
+            self.sigma2(z, U) * (L / U) * 4.0 * (1.0 + 755.2 * x2) / (1.0 + 283.2 * x2) ** (11 / 6)
+        )
+
+    @staticmethod
+    def normalised_variance() -> float:
+        """∫ S df / σ_w² in closed form (≈ 1.0002).
+
+        With b = 283.2 and ν = 11/6: ∫(1 + a x²)(1 + b x²)^(−ν) dx =
+        (√π/2) [Γ(ν − ½) b^(−½) + (a/2) Γ(ν − 3/2) b^(−3/2)] / Γ(ν), a = 755.2.
+        """
+        a, b, nu = 755.2, 283.2, 11.0 / 6.0
+        g = special.gamma
+        return (
+            4.0
+            * np.sqrt(np.pi)
+            / 2
+            * (g(nu - 0.5) / np.sqrt(b) + a / 2 * g(nu - 1.5) / b**1.5)
+            / g(nu)
+        )
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] the integral of the spectrum, shape (n_pts,)."""
+        _, z, U = _args(np.zeros(1), z, U)
+        return self.sigma2(z, U)[0] * self.normalised_variance()
+
+
+# --------------------------------------------------------------------------------------------
+# Resolution and checks
+# --------------------------------------------------------------------------------------------
+
+
+def make_spectrum(component: str, spec: Any, profile=None, **options) -> Spectrum:
+    """Return a spectrum callable for a registry name, a class, or a user callable.
+
+    Parameters
+    ----------
+    component : {"u", "w"}
+        Which registry to look names up in.
+    spec : str, type or callable
+        A registered name (see :data:`SPECTRA`), a spectrum class with ``from_profile``, or a
+        callable ``S(f, z, U) -> (n_f, n_pts)`` used as given.
+    profile : LogProfile or PowerProfile, optional
+        Mean profile the named spectra take their parameters from (required for names).
+    **options
+        Passed to the class's ``from_profile`` (e.g. ``K="matlab"`` for Davenport). Not allowed
+        with a user callable.
+
+    Returns
+    -------
+    Spectrum
+    """
+    if component not in SPECTRA:
+        raise ConfigurationError(expected_given("component", "'u' or 'w'", component))
+    registry = SPECTRA[component]
+    if isinstance(spec, str) or isinstance(spec, type):
+        cls = registry.resolve(spec) if isinstance(spec, str) else spec
+        if profile is None:
+            raise ConfigurationError(
+                expected_given(f"profile for the {spec!r} spectrum", "a mean profile", None)
+            )
+        return cls.from_profile(profile, **options)
+    if callable(spec):
+        reject_unknown("options of a user spectrum callable", options, [])
+        return spec
+    return registry.resolve(spec)  # raises UnknownNameError listing the valid names
+
+
+def evaluate_spectrum(spectrum: Spectrum, f, z, U, *, what: str = "spectrum") -> np.ndarray:
+    """Evaluate a spectrum and check its output: shape (n_f, n_pts), finite, non-negative.
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        Built-in or user callable.
+    f : array_like
+        [Hz] frequencies, shape (n_f,), >= 0.
+    z : array_like
+        [m] heights, shape (n_pts,).
+    U : array_like
+        [m/s] mean speeds, shape (n_pts,).
+    what : str, optional
+        Name used in error messages.
+
+    Returns
+    -------
+    numpy.ndarray
+        [m²/s²/Hz] S, shape (n_f, n_pts).
+
+    Raises
+    ------
+    ShapeError
+        The callable returned another shape.
+    ConfigurationError
+        The callable returned NaN, inf or negative values.
+    """
+    f = np.atleast_1d(np.asarray(f, dtype=float))
+    z = np.asarray(z, dtype=float)
+    U = np.asarray(U, dtype=float)
+    S = np.asarray(spectrum(f, z, U), dtype=float)
+    expected = (f.shape[0], z.shape[0])
+    if S.shape != expected:
+        raise ShapeError(
+            f"{what} S(f, z, U): expected shape (n_f, n_pts) = {expected}, got {S.shape}"
+        )
+    if not np.all(np.isfinite(S)):
+        raise ConfigurationError(expected_given(f"{what} S(f, z, U)", "finite values", S))
+    if np.any(S < 0):
+        i = np.unravel_index(np.argmin(S), S.shape)
+        raise ConfigurationError(
+            expected_given(
+                f"{what} S(f, z, U) [m²/s²/Hz]",
+                "values >= 0 (a PSD cannot be negative)",
+                f"{S[i]:.3g} at f = {f[i[0]]:.4g} Hz, point {i[1]}",
+            )
+        )
+    return S
+
+
+def spectrum_variance(spectrum: Spectrum, z, U, *, epsrel: float = 1e-10) -> np.ndarray:
+    """Variance by integration of the spectrum over [0, ∞) (3.10), at every point.
+
+    Uses :func:`scipy.integrate.quad_vec` (adaptive Gauss–Kronrod, vectorised over the points),
+    split at the spectral scale so the low-frequency peak is resolved.
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        Built-in or user callable.
+    z, U : array_like
+        [m], [m/s] heights and mean speeds, shape (n_pts,).
+    epsrel : float, optional
+        Relative tolerance of the quadrature.
+
+    Returns
+    -------
+    numpy.ndarray
+        [m²/s²] σ², shape (n_pts,).
+    """
+    z = np.asarray(z, dtype=float)
+    U = np.asarray(U, dtype=float)
+
+    def integrand(f: float) -> np.ndarray:
+        return evaluate_spectrum(spectrum, np.array([f]), z, U)[0]
+
+    # Breakpoints at decades: the spectra peak between ~1e-3 and ~1 Hz; the tail to ∞ is mapped.
+    edges = [0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0]
+    total = np.zeros(z.shape[0])
+    for a, b in itertools.pairwise(edges):
+        total += integrate.quad_vec(integrand, a, b, epsrel=epsrel, epsabs=0.0)[0]
+    total += integrate.quad_vec(integrand, edges[-1], np.inf, epsrel=epsrel, epsabs=0.0)[0]
+    return total
