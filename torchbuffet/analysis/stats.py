@@ -108,7 +108,9 @@ class PSDEstimate:
         return ax
 
 
-def welch_psd(x, dt: float, *, nperseg: int | None = None, window: str = "hann") -> PSDEstimate:
+def welch_psd(
+    x, dt: float, *, nperseg: int | None = None, window: str = "hann", detrend="constant"
+) -> PSDEstimate:
     """Ensemble-averaged Welch PSD of each component.
 
     Parameters
@@ -121,6 +123,10 @@ def welch_psd(x, dt: float, *, nperseg: int | None = None, window: str = "hann")
         Segment length (default min(512, n_t)); 50 % overlap.
     window : str, optional
         Window name for :func:`scipy.signal.welch`.
+    detrend : str or False, optional
+        Segment detrending of :func:`scipy.signal.welch` (default "constant"; ``False`` for
+        zero-mean processes such as wind fluctuations, which keeps the estimate unbiased at
+        the lowest frequencies).
 
     Returns
     -------
@@ -128,12 +134,14 @@ def welch_psd(x, dt: float, *, nperseg: int | None = None, window: str = "hann")
     """
     x = _series(x)
     dt = positive("dt [s]", dt)
-    f, S = signal.welch(x, fs=1.0 / dt, window=window, nperseg=_nperseg(nperseg, len(x)), axis=0)
+    f, S = signal.welch(
+        x, fs=1.0 / dt, window=window, nperseg=_nperseg(nperseg, len(x)), detrend=detrend, axis=0
+    )
     return PSDEstimate(f=f, psd=S.mean(axis=1), n_averages=x.shape[1])
 
 
 def welch_csd(
-    x, dt: float, pairs, *, nperseg: int | None = None, window: str = "hann"
+    x, dt: float, pairs, *, nperseg: int | None = None, window: str = "hann", detrend="constant"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Ensemble-averaged one-sided cross-spectra of point pairs.
 
@@ -152,6 +160,7 @@ def welch_csd(
         fs=1.0 / positive("dt [s]", dt),
         window=window,
         nperseg=_nperseg(nperseg, len(x)),
+        detrend=detrend,
         axis=0,
     )
     return f, S.mean(axis=1)
@@ -191,13 +200,13 @@ class CoherenceEstimate:
 
 
 def ensemble_coherence(
-    x, dt: float, pairs, *, nperseg: int | None = None, window: str = "hann"
+    x, dt: float, pairs, *, nperseg: int | None = None, window: str = "hann", detrend="constant"
 ) -> CoherenceEstimate:
     """Root coherence of point pairs from batch-averaged Welch auto- and cross-spectra."""
     x = _series(x)
     p = _pairs(pairs, x.shape[2])
-    f, X = welch_csd(x, dt, p, nperseg=nperseg, window=window)
-    S = welch_psd(x, dt, nperseg=nperseg, window=window).psd
+    f, X = welch_csd(x, dt, p, nperseg=nperseg, window=window, detrend=detrend)
+    S = welch_psd(x, dt, nperseg=nperseg, window=window, detrend=detrend).psd
     coh = np.abs(X) / np.sqrt(S[:, p[:, 0]] * S[:, p[:, 1]])
     return CoherenceEstimate(f=f, coherence=coh, pairs=p)
 

@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from scipy import linalg
 from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 
 from .._checks import finite_array, nonnegative, positive, positive_int
@@ -551,6 +552,74 @@ class ARModel:
             component=component,
             convention=convention,
             method=method,
+        )
+
+    @classmethod
+    def from_coefficients(
+        cls, psi, R_N, dt: float, *, component: str = "", convention: str = "given"
+    ) -> ARModel:
+        """A model given by its coefficients, with its stationary lag covariances.
+
+        The covariances R(0..p−1) solve the discrete Lyapunov equation of the companion form,
+        Σ = F Σ Fᵀ + Q (:func:`scipy.linalg.solve_discrete_lyapunov`, dense, for small p n), and
+        R(p) = Σ_k Ψ_k R(p − k) (4.3).
+
+        Parameters
+        ----------
+        psi : array_like
+            Ψ_1..Ψ_p [-], shape (p, n, n).
+        R_N : array_like
+            [m²/s²] innovation covariance, shape (n, n), positive definite.
+        dt : float
+            [s] time step.
+
+        Raises
+        ------
+        UnstableModelError
+            The companion spectral radius is >= 1 (no stationary state exists).
+        """
+        psi = finite_array("psi [-] AR coefficients", psi, ndim=3)
+        p, n, n2 = psi.shape
+        if n != n2:
+            raise ConfigurationError(expected_given("psi", "shape (p, n, n)", psi))
+        R_N = finite_array("R_N [m²/s²]", R_N, ndim=2)
+        if R_N.shape != (n, n):
+            raise ConfigurationError(expected_given("R_N [m²/s²]", f"shape ({n}, {n})", R_N))
+        dt = positive("dt [s] time step", dt)
+        rho = _spectral_radius(psi)
+        if not rho < 1.0:
+            raise UnstableModelError(
+                expected_given(
+                    f"AR({p}) companion spectral radius [-]", "< 1 (a stationary model)", rho
+                )
+            )
+        try:
+            L_N = _cholesky(0.5 * (R_N + R_N.T), 0)
+        except _Indefinite:
+            raise NotPositiveDefiniteError(
+                expected_given("R_N [m²/s²]", "a positive definite matrix", R_N)
+            ) from None
+        m = p * n
+        F = np.zeros((m, m))
+        F[:n] = np.concatenate(list(psi), axis=1)
+        F[n:, :-n] = np.eye(m - n)
+        Q = np.zeros((m, m))
+        Q[:n, :n] = R_N
+        Sigma = linalg.solve_discrete_lyapunov(F, Q)
+        R = np.empty((p + 1, n, n))
+        for k in range(p):
+            R[k] = Sigma[:n, k * n : (k + 1) * n]
+        R[0] = 0.5 * (R[0] + R[0].T)
+        R[p] = sum(psi[k] @ R[p - 1 - k] for k in range(p))
+        return cls(
+            dt=dt,
+            psi=_frozen(psi),
+            R_N=_frozen(R_N),
+            L_N=_frozen(L_N),
+            covariances=_frozen(R),
+            spectral_radius=rho,
+            component=component,
+            convention=convention,
         )
 
     # ---------------------------------------------------------------------------- spectra

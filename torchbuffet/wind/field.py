@@ -686,7 +686,7 @@ class WindSimulator:
             )
             for g in self.generators.values()
         ]
-        mean = torch.as_tensor(self.mean_speed, dtype=dtype)
+        mean = torch.tensor(self.mean_speed, dtype=dtype)
         for chunks in zip(*streams):
             if total:
                 chunks = tuple(x + mean if c == "u" else x for c, x in zip(self.components, chunks))
