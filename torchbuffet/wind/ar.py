@@ -58,6 +58,7 @@ from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 from .._checks import finite_array, nonnegative, positive, positive_int
 from ..errors import (
     ConfigurationError,
+    ConvergenceError,
     NotPositiveDefiniteError,
     UnstableModelError,
     expected_given,
@@ -284,11 +285,22 @@ def _psi(Ah: np.ndarray) -> np.ndarray:
     return Ah.reshape(n, -1, n).transpose(1, 0, 2).copy()
 
 
-def _whittle_fit(R: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Ψ, R_N, L_N of order p by :func:`_whittle`."""
+def _start_entry(k: int, Ah: np.ndarray, LV: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+    """(W_k, C_k) of the innovations start: W_k = [A_kᵀ; …; A_1ᵀ] (k n, n), C_k = chol(V_k)."""
+    n = Ah.shape[0]
+    blocks = [Ah[:, i * n : (i + 1) * n].T for i in range(k - 1, -1, -1)]
+    Wk = np.concatenate(blocks) if blocks else np.zeros((0, n))
+    return torch.from_numpy(Wk.copy()), torch.from_numpy(LV.copy())
+
+
+def _whittle_fit(R: np.ndarray, p: int, *, start: list | None = None):
+    """Ψ, R_N, L_N of order p by :func:`_whittle`; the lower orders' start factors are appended
+    to ``start`` on the way (see :attr:`ARModel._start`)."""
     for q, Ah, V, LV in _whittle(R, p):
         if q == p:
             return _psi(Ah), V.copy(), LV.copy()
+        if start is not None:
+            start.append(_start_entry(q, Ah, LV))
     raise AssertionError("unreachable")  # pragma: no cover
 
 
@@ -314,32 +326,43 @@ def _cholesky_fit(R: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray, np.nda
 def _spectral_radius(psi: np.ndarray) -> float:
     """Largest |eigenvalue| of the companion matrix of Ψ_1..Ψ_p.
 
-    The companion is (p n × p n) (≈ 2800² for 87 points at p = 32), so ARPACK
-    (:func:`scipy.sparse.linalg.eigs`) runs on a matrix-free operator; only tiny ones go to LAPACK.
+    The companion is (p n × p n) (≈ 7000² for 87 points at p = 80), so ARPACK
+    (:func:`scipy.sparse.linalg.eigs`) runs on a matrix-free operator (one (n × p n) GEMV per
+    product). The eigenvalues of these models crowd near the largest modulus, so the Krylov
+    subspace is wider than ARPACK's default (64, then 160 if that does not converge); tiny
+    companions go to LAPACK.
+
+    Raises
+    ------
+    ConvergenceError
+        ARPACK did not converge with either subspace.
     """
     p, n, _ = psi.shape
     m = p * n
     stacked = np.concatenate(list(psi), axis=1)  # (n, p n)
-
-    def dense() -> np.ndarray:
+    if m <= 64:
         C = np.zeros((m, m))
         C[:n] = stacked
         C[n:, :-n] = np.eye(m - n)
-        return np.linalg.eigvals(C)
-
-    if m <= 8:
-        return float(np.abs(dense()).max())
+        return float(np.abs(np.linalg.eigvals(C)).max())
 
     def matvec(x: np.ndarray) -> np.ndarray:
         x = np.asarray(x).reshape(m)
         return np.concatenate([stacked @ x, x[:-n]])
 
     op = LinearOperator((m, m), matvec=matvec, dtype=float)
-    try:
-        vals = eigs(op, k=1, which="LM", tol=1e-10, maxiter=50 * m, return_eigenvectors=False)
-    except ArpackNoConvergence as exc:
-        vals = exc.eigenvalues if len(exc.eigenvalues) else dense()
-    return float(np.abs(vals).max())
+    for ncv in (min(m - 1, 64), min(m - 1, 160)):
+        try:
+            vals = eigs(
+                op, k=1, which="LM", tol=1e-8, ncv=ncv, maxiter=1000, return_eigenvectors=False
+            )
+            return float(np.abs(vals).max())
+        except ArpackNoConvergence:
+            continue
+    raise ConvergenceError(
+        f"ARPACK did not find the companion spectral radius of the AR({p}) model "
+        f"({m} × {m}); pass check_stability=False to skip the check"
+    )
 
 
 def aic(R_N: np.ndarray, p: int, n_samples: int) -> float:
@@ -530,10 +553,17 @@ class ARModel:
         R = _check_covariances(covariances)
         dt = positive("dt [s] time step", dt)
         p = R.shape[0] - 1
-        solvers = {"whittle": _whittle_fit, "cholesky": _cholesky_fit}
-        if method not in solvers:
+        start: list = []
+
+        def solve(Rl: np.ndarray):
+            start.clear()
+            if method == "whittle":
+                return _whittle_fit(Rl, p, start=start)
+            if method == "cholesky":
+                return _cholesky_fit(Rl, p)
             raise ConfigurationError(expected_given("method", "'whittle' or 'cholesky'", method))
-        (psi, R_N, L_N), loading, R = _regularised(R, regularise, lambda Rl: solvers[method](Rl, p))
+
+        (psi, R_N, L_N), loading, R = _regularised(R, regularise, solve)
         rho = _spectral_radius(psi) if check_stability else float("nan")
         if check_stability and not rho < 1.0:
             raise UnstableModelError(
@@ -541,7 +571,7 @@ class ARModel:
                     f"AR({p}) companion spectral radius [-]", "< 1 (a stationary model)", rho
                 )
             )
-        return cls(
+        model = cls(
             dt=dt,
             psi=_frozen(psi),
             R_N=_frozen(R_N),
@@ -553,6 +583,9 @@ class ARModel:
             convention=convention,
             method=method,
         )
+        if start:  # the same recursion already produced the stationary-start factors
+            model.__dict__["_start"] = list(start)
+        return model
 
     @classmethod
     def from_coefficients(
@@ -693,7 +726,7 @@ class ARModel:
         n_t: int,
         *,
         seed: int,
-        chunk_steps: int = 256,
+        chunk_steps: int = 128,
         dtype: torch.dtype = torch.float64,
         first_realisation: int = 0,
     ) -> Iterator[torch.Tensor]:
@@ -747,12 +780,8 @@ class ARModel:
         law of u_k given u_0 … u_{k−1}, so (u_0 … u_{p−1}) ~ N(0, Γ_p) (a block Cholesky
         factorisation of Γ_p). Entry k is (W_k (k n, n) = [A_kᵀ; …; A_1ᵀ], C_k (n, n)).
         """
-        n = self.n_pts
-        out = []
-        for k, Ah, _, LV in _whittle(np.asarray(self.covariances), self.order - 1):
-            blocks = [Ah[:, i * n : (i + 1) * n].T for i in range(k - 1, -1, -1)]
-            Wk = np.concatenate(blocks) if blocks else np.zeros((0, n))
-            out.append((torch.from_numpy(Wk.copy()), torch.from_numpy(LV.copy())))
+        out: list[tuple[torch.Tensor, torch.Tensor]] = []
+        _whittle_fit(np.asarray(self.covariances), self.order, start=out)
         return out
 
     def _blocks(self, noise: _Noise, batch: int, n_t: int, chunk: int, dtype) -> Iterator:
@@ -789,7 +818,7 @@ class ARModel:
         n_t: int,
         *,
         seed: int,
-        chunk_steps: int = 256,
+        chunk_steps: int = 128,
         dtype: torch.dtype = torch.float64,
         first_realisation: int = 0,
     ) -> torch.Tensor:

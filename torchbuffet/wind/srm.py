@@ -243,7 +243,7 @@ class SRMGenerator:
         n_t: int,
         *,
         seed: int,
-        chunk_steps: int = 256,
+        chunk_steps: int = 128,
         dtype: torch.dtype = torch.float64,
         first_realisation: int = 0,
         sub_batch: int = 16,
@@ -272,7 +272,7 @@ class SRMGenerator:
         n_t: int,
         *,
         seed: int,
-        chunk_steps: int = 256,
+        chunk_steps: int = 128,
         dtype: torch.dtype = torch.float64,
         first_realisation: int = 0,
     ) -> Iterator[torch.Tensor]:
