@@ -1,0 +1,68 @@
+"""The reproduction and benchmark scripts run in their quick modes and write their outputs."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+
+
+def load(name):
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_given_four_point_script_when_tiny_quick_run_then_figures_and_table(tmp_path):
+    main = load("wind_four_point").main
+    assert (
+        main(["--quick", "--out", str(tmp_path), "--p-max", "6", "--n-t", "256", "--batch", "2"])
+        == 0
+    )
+    for name in (
+        "fig_4_3_series",
+        "fig_4_4_psd",
+        "fig_4_5_correlation",
+        "fig_4_6_normal",
+        "fig_sar_orders",
+    ):
+        assert (tmp_path / f"{name}.png").stat().st_size > 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["thesis_aic"]["1"] == 1.9032 and "1" in summary["aic"]
+    assert "1.9032" in (tmp_path / "table_4_1.txt").read_text()
+
+
+def test_given_qingzhou_script_when_tiny_quick_run_then_section_6_3_figures(tmp_path):
+    main = load("wind_qingzhou").main
+    assert main(["--quick", "--out", str(tmp_path), "--batch", "2", "--n-t", "256"]) == 0
+    for name in (
+        "fig_6_10_u_series",
+        "fig_6_11_u_psd",
+        "fig_6_12_correlation",
+        "fig_6_13_w_series",
+        "fig_6_14_w_psd",
+    ):
+        assert (tmp_path / f"{name}.png").stat().st_size > 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["orders"] == {"u": 4, "w": 4}
+    assert summary["U10_m_s"] == pytest.approx(33.69, abs=0.01)
+
+
+def test_given_bench_when_quick_then_json_has_the_required_keys(tmp_path):
+    path = tmp_path / "bench.json"
+    assert load("bench_wind").main(["--quick", "--json", str(path), "--n-t", "64"]) == 0
+    out = json.loads(path.read_text())
+    for key in (
+        "fit_seconds",
+        "realisations_per_second",
+        "peak_rss_mb",
+        "machine_bound_realisations_per_second",
+        "srm_realisations_per_second",
+        "numpy_loop_realisations_per_second",
+    ):
+        assert key in out
+    assert set(out["fit_seconds"]) >= {"p4", "p_fidelity", "p_fidelity_order"}
+    assert set(out["realisations_per_second"]) == {"float32", "float64"}
