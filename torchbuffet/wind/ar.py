@@ -11,15 +11,26 @@ The regression window W_t = [u_{t−1}; …; u_{t−p}] has the block-Toeplitz c
 Γ_p with blocks Γ_kj = R(j − k) (4.5), and the Yule–Walker equations (4.3)–(4.4) read
 [Ψ_1 … Ψ_p] Γ_p = [R(1) … R(p)].
 
-Solver (ERRATA 12): Γ_p is symmetric positive definite, so it is factorised directly,
-Γ_p = L_Γ L_Γᵀ (LAPACK ``potrf`` through :func:`torch.linalg.cholesky_ex`), then
-Y = L_Γ⁻¹ r and Ψᵀ = L_Γ⁻ᵀ Y with r = [R(1)ᵀ; …; R(p)ᵀ], and the residual covariance (4.11) is
-R_N = R(0) − Σ Ψ_k R(k)ᵀ = R(0) − YᵀY (symmetric by construction). The thesis's SOR iteration
-is not needed. The leading blocks of one factor L_Γ of order p_max are the factors of every lower
-order, and so are the leading rows of Y, which makes a whole order scan cost one factorisation.
+Solvers (ERRATA 12; the thesis's SOR iteration is not needed). Γ_p is symmetric positive
+definite, and two exact solvers are offered:
 
-L_Γ is also what starts the simulation in its stationary state: the first p steps are drawn
-from N(0, Γ_p) as L_Γ z, so there is no burn-in and t = 0 already has the target variance.
+``"whittle"`` (default)
+    Whittle's block Levinson recursion: forward and backward models of every order 1 … p in
+    O(p² n³) time and O(p n²) memory (for 87 points and p = 80, Γ_p would be 7000² = 390 MB).
+    It checks definiteness on the way (each order's error covariances must be PD), so a failure
+    names the lag, and a whole order scan costs one pass.
+``"cholesky"``
+    One direct factorisation Γ_p = L_Γ L_Γᵀ (LAPACK ``potrf`` via
+    :func:`torch.linalg.cholesky_ex`), Y = L_Γ⁻¹ r and Ψᵀ = L_Γ⁻ᵀ Y with
+    r = [R(1)ᵀ; …; R(p)ᵀ], and R_N = R(0) − YᵀY (= R(0) − Σ Ψ_k R(k)ᵀ, (4.11)).
+
+The two agree to rounding (tested).
+
+Stationary start: the first p steps are drawn from N(0, Γ_p) in the innovations form
+u_k = Σ_{i≤k} A_i^{(k)} u_{k−i} + C_k z_k, k = 0 … p−1, with the order-k forward coefficients
+A^{(k)} and C_k C_kᵀ their error covariance — the block Cholesky factorisation of Γ_p, a
+by-product of the Whittle recursion. There is no burn-in, and t = 0 already has the target
+variance (tested).
 
 Spectrum of the model (one-sided, Hz, on [0, f_N]):
     S_AR(f) = 2Δt H(f) R_N H(f)ᴴ,    H(f) = (I − Σ_k Ψ_k e^{−i2πfkΔt})⁻¹.
