@@ -36,6 +36,8 @@ import argparse
 import json
 import os
 import resource
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -121,17 +123,53 @@ def numpy_loop(models: dict, n_t: int, seed: int = 0) -> float:
     return time.perf_counter() - t0
 
 
+def _worker(orders: dict, batches: list[int], n_t: int, chunk: int) -> dict:
+    """Fit u and w and time the large-batch streams; run in its own process (``--worker``)."""
+    wind = WindField.qingzhou()
+    sims = {}
+    for label, ords in (("fidelity", orders), ("p4", {"u": 4, "w": 4})):
+        gens = {c: _fit(wind, c, p)[0] for c, p in ords.items()}
+        sims[label] = WindSimulator(generators=gens, mean_speed=wind.mean_speed, dt=DT)
+    res: dict = {}
+    for dtype, name in ((torch.float32, "float32"), (torch.float64, "float64")):
+        res[name] = {}
+        for b in batches:
+            res[name][str(b)] = {k: _consume(s, b, n_t, dtype, chunk) for k, s in sims.items()}
+    res["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return res
+
+
+def _run_worker(orders: dict, batches: list[int], n_t: int, chunk: int) -> dict:
+    spec = json.dumps({"orders": orders, "batches": batches, "n_t": n_t, "chunk": chunk})
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    done = subprocess.run(
+        [sys.executable, str(Path(__file__).resolve()), "--worker", spec],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, default=Path("outputs/bench_wind.json"))
     parser.add_argument("--quick", action="store_true", help="small orders, batches and runs")
     parser.add_argument("--p-max", type=int, default=128)
     parser.add_argument("--n-t", type=int, default=None, help="steps per realisation")
+    parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.worker:
+        spec = json.loads(args.worker)
+        print(json.dumps(_worker(spec["orders"], spec["batches"], spec["n_t"], spec["chunk"])))
+        return 0
     quick = args.quick
     repeats = 1 if quick else 3
     n_t = args.n_t or (128 if quick else N_T)
-    batches = (1, 8) if quick else (1, 64, 1024)
+    batches = (1, 8, 128) if quick else (1, 64, 1024)
     p_max = 4 if quick else args.p_max
     chunk = 64
     sections: dict = {}
@@ -188,14 +226,18 @@ def main(argv: list[str] | None = None) -> int:
     rates_p4: dict = {}
     bounds: dict = {}
     detail: dict = {}
+    big = [b for b in batches if b > 64]
+    worker = _run_worker(orders, big, n_t, chunk) if big else {}
     for dtype, name in ((torch.float32, "float32"), (torch.float64, "float64")):
         rates[name], rates_p4[name], bounds[name], detail[name] = {}, {}, {}, {}
         for b in batches:
-            reps = repeats if b <= 64 else 1
-            _consume(sim_fid, b, min(n_t, 2 * chunk), dtype, chunk)  # warm-up
-            t = min(_consume(sim_fid, b, n_t, dtype, chunk) for _ in range(reps))
+            if b in big:  # measured in a fresh process, which also gives the streaming peak RSS
+                t, t4 = worker[name][str(b)]["fidelity"], worker[name][str(b)]["p4"]
+            else:
+                _consume(sim_fid, b, min(n_t, 2 * chunk), dtype, chunk)  # warm-up
+                t = min(_consume(sim_fid, b, n_t, dtype, chunk) for _ in range(repeats))
+                t4 = min(_consume(sim_p4, b, n_t, dtype, chunk) for _ in range(repeats))
             rates[name][str(b)] = b / t
-            t4 = min(_consume(sim_p4, b, n_t, dtype, chunk) for _ in range(reps))
             rates_p4[name][str(b)] = b / t4
             bound, parts = machine_bound(orders, n, b, n_t, dtype, chunk, repeats)
             bounds[name][str(b)] = bound
@@ -233,7 +275,15 @@ def main(argv: list[str] | None = None) -> int:
 
     sections["numpy_loop"] = time.perf_counter() - clock - sum(sections.values())
     out["section_seconds"] = sections
-    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    process_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    out["peak_rss_mb"] = worker.get("peak_rss_mb", process_peak)
+    out["peak_rss_mb_note"] = (
+        f"peak of a fresh process that fits u and w and streams batch {big[0]} in float32 and "
+        "float64"
+        if big
+        else "peak of this process (no large batch in this run)"
+    )
+    out["peak_rss_mb_bench_process"] = process_peak
     out["machine"]["load_average_end"] = os.getloadavg()
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=2))

@@ -94,10 +94,19 @@ def main(argv: list[str] | None = None) -> int:
 
     wind = WindField.qingzhou()
     t0 = time.perf_counter()
+    selections = {}
     if args.quick:
         sim = WindSimulator.from_field(wind, DT, order=4)
     else:
-        sim = WindSimulator.from_field(wind, DT, order="fidelity", p_max=args.p_max)
+        # Full scans (not stopped at the first passing order) so that the AIC table covers
+        # 1 … p_max, then the simulator at the fidelity orders.
+        selections = {c: wind.select_order(c, DT, p_max=args.p_max) for c in ("u", "w")}
+        missing = [c for c, s in selections.items() if s.p_fidelity is None]
+        if missing:
+            raise SystemExit(f"no order up to --p-max {args.p_max} passes for {missing}")
+        sim = WindSimulator.from_field(
+            wind, DT, order={c: s.p_fidelity for c, s in selections.items()}
+        )
     t_build = time.perf_counter() - t0
     t0 = time.perf_counter()
     u, w = sim.simulate(batch, n_t, seed=args.seed)
@@ -165,15 +174,16 @@ def main(argv: list[str] | None = None) -> int:
         "simulated_std_w_at_44": float(w[:, :, 43].std()),
         "quick": args.quick,
     }
-    if sim.selections:
+    if selections:
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
         for ax, c in zip(axes, ("u", "w")):
-            sim.selections[c].plot(ax=ax)
-            ax.set_title(f"{c}: {sim.selections[c].summary().split(': ', 1)[1][:60]}…")
+            sel = selections[c]
+            selections[c].plot(ax=ax)
+            ax.set_title(f"{c}: AIC picks p = {sel.p_aic}, fidelity picks p = {sel.p_fidelity}")
         fig.tight_layout()
         fig.savefig(out / "fig_order_selection.png", dpi=120)
         plt.close(fig)
-        for c, sel in sim.selections.items():
+        for c, sel in selections.items():
             summary[f"selection_{c}"] = {
                 "p_aic": sel.p_aic,
                 "p_fidelity": sel.p_fidelity,
@@ -184,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
             (out / f"order_table_{c}.txt").write_text(sel.table() + "\n")
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(sim.summary())
+    for c, sel in selections.items():
+        print(f"  {c}: {sel.summary()}")
     print(
         f"simulated {batch} × {n_t} steps of u and w in {t_sim:.1f} s (build {t_build:.1f} s); "
         f"σ_u at 44: {summary['simulated_std_u_at_44']:.3f} m/s (target "

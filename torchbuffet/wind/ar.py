@@ -300,8 +300,8 @@ def _start_entry(k: int, Ah: np.ndarray, LV: np.ndarray) -> tuple[torch.Tensor, 
     """(W_k, C_k) of the innovations start: W_k = [A_kᵀ; …; A_1ᵀ] (k n, n), C_k = chol(V_k)."""
     n = Ah.shape[0]
     blocks = [Ah[:, i * n : (i + 1) * n].T for i in range(k - 1, -1, -1)]
-    Wk = np.concatenate(blocks) if blocks else np.zeros((0, n))
-    return torch.from_numpy(Wk.copy()), torch.from_numpy(LV.copy())
+    Wk = np.concatenate(blocks) if blocks else np.zeros((0, n))  # a new array, not a view
+    return torch.from_numpy(Wk), torch.from_numpy(LV.copy())
 
 
 def _whittle_fit(R: np.ndarray, p: int, *, start: list | None = None):
@@ -421,9 +421,13 @@ class _Noise:
         self.parts = [list(a) for a in np.array_split(np.arange(batch), workers) if len(a)]
         self.pool = ThreadPoolExecutor(len(self.parts)) if batch >= 8 and workers > 1 else None
 
-    def draw(self, steps: int) -> torch.Tensor:
-        """Normals of the next ``steps`` time steps, float64 tensor (batch, steps, n)."""
-        out = np.empty((len(self.gens), steps, self.n))
+    def draw(self, steps: int, out: np.ndarray | None = None) -> torch.Tensor:
+        """Normals of the next ``steps`` time steps, float64 tensor (batch, steps, n).
+
+        ``out`` (batch, steps, n), with each ``out[b]`` contiguous, is filled and shared.
+        """
+        if out is None:
+            out = np.empty((len(self.gens), steps, self.n))
 
         def fill(rows: list[int]) -> None:
             for b in rows:
@@ -807,21 +811,42 @@ class ARModel:
             start[:, k] = x
         buf = torch.empty(batch, p + chunk, n, dtype=dtype)
         buf[:, :p] = start.to(dtype)
+        del z, start
         yield buf[:, : min(p, n_t)].transpose(0, 1).clone(memory_format=torch.contiguous_format)
         done = p
         W = torch.from_numpy(np.concatenate([self.psi[k].T for k in range(p - 1, -1, -1)]))
         W = W.to(dtype)  # (p n, n): window [u_{t−p} … u_{t−1}] @ W = Σ Ψ_k u_{t−k}
         LT = torch.from_numpy(self.L_N.T.copy()).to(dtype)
+        # Work arrays reused by every chunk (the stream's memory does not grow with n_t).
+        z64 = np.empty((batch, chunk, n))
+        z = (
+            torch.from_numpy(z64)
+            if dtype == torch.float64
+            else torch.empty(batch, chunk, n, dtype=dtype)
+        )
+        eps = torch.empty(batch * chunk, n, dtype=dtype)
+        # The first recursion block makes p + c a multiple of the chunk, so that every later
+        # block is exactly one output chunk (no re-concatenation downstream).
+        c = (-p) % chunk or chunk
         while done < n_t:
-            c = min(chunk, n_t - done)
-            eps = noise.draw(c).to(dtype).reshape(batch * c, n) @ LT
-            new = buf[:, p : p + c]
-            new.copy_(eps.reshape(batch, c, n))
+            c = min(c, n_t - done)
+            if c == chunk:
+                zt = noise.draw(c, out=z64)
+                if zt.data_ptr() != z.data_ptr():
+                    z.copy_(zt)
+                torch.mm(z.view(batch * chunk, n), LT, out=eps)
+                buf[:, p:].copy_(eps.view(batch, chunk, n))
+            else:
+                buf[:, p : p + c] = noise.draw(c).to(dtype) @ LT
             for s in range(c):
                 buf[:, p + s].addmm_(buf[:, s : s + p].reshape(batch, p * n), W)
-            yield new.transpose(0, 1).clone(memory_format=torch.contiguous_format)
-            buf[:, :p] = buf[:, c : c + p].clone()
+            yield buf[:, p : p + c].transpose(0, 1).clone(memory_format=torch.contiguous_format)
+            if c >= p:
+                buf[:, :p] = buf[:, c : c + p]
+            else:  # overlapping ranges
+                buf[:, :p] = buf[:, c : c + p].clone()
             done += c
+            c = chunk
 
     def simulate(
         self,
@@ -1021,6 +1046,7 @@ def select_order(
     n_freq: int = 64,
     regularise: float | str | None = None,
     p_min: int = 1,
+    stop_at_fidelity: bool = False,
 ) -> OrderSelection:
     """Scan AR orders 1 … p_max (p_max = len(covariances) − 1) by the AIC and by fidelity.
 
@@ -1059,6 +1085,9 @@ def select_order(
         As in :meth:`ARModel.fit`.
     p_min : int, optional
         Smallest order scanned.
+    stop_at_fidelity : bool, optional
+        Stop at the first order meeting the fidelity tolerances (the AIC choice is then the
+        minimum over the orders scanned).
 
     Returns
     -------
@@ -1099,6 +1128,8 @@ def select_order(
             lam = float(torch.linalg.eigvalsh(torch.from_numpy(R_N)).max())
             worst = int(rel.max(0).argmax())
             rows.append((p, lam, aic(R_N, p, n_samples), float(rel.max()), coh_err, worst))
+            if stop_at_fidelity and rel.max() <= tol and coh_err <= coherence_tol:
+                break
         return rows
 
     rows, loading, _ = _regularised(R, regularise, scan)

@@ -448,7 +448,7 @@ class WindField:
         component: str,
         dt: float,
         *,
-        p_max: int = 32,
+        p_max: int = 128,
         f_max: str | float = "nyquist",
         band: tuple[float, float] = (0.05, 1.0),
         tol: float = 0.10,
@@ -456,6 +456,7 @@ class WindField:
         n_samples: int = 4096,
         n_freq: int = 64,
         regularise: float | str | None = None,
+        stop_at_fidelity: bool = False,
     ) -> OrderSelection:
         """Order selection by the AIC (4.14)–(4.15) and by spectral fidelity (ERRATA 16).
 
@@ -484,6 +485,7 @@ class WindField:
             n_samples=n_samples,
             n_freq=n_freq,
             regularise=regularise,
+            stop_at_fidelity=stop_at_fidelity,
         )
         sel.extra.update(component=c, convention=resolve_upper_limit(f_max, dt)[1])
         return sel
@@ -585,7 +587,7 @@ class WindSimulator:
         method: str = "ar",
         components: tuple[str, ...] | None = None,
         f_max: str | float = "nyquist",
-        p_max: int = 32,
+        p_max: int = 128,
         regularise: float | str | None = None,
         n_t: int | None = None,
         srm_indexing: str = "double",
@@ -609,7 +611,9 @@ class WindSimulator:
         f_max : optional
             Covariance convention of the AR fit (default "nyquist").
         p_max : int, optional
-            Largest order scanned by a criterion.
+            Largest order scanned by a criterion (default 128; the Qingzhou field needs 47 for
+            u and 80 for w at Δt = 0.1 s). With "fidelity" the scan stops at the first order
+            that passes, so the reported AIC choice is over the orders scanned.
         regularise : optional
             See :meth:`ARModel.fit`.
         n_t : int, optional
@@ -640,7 +644,13 @@ class WindSimulator:
                         expected_given("order", "an integer, 'fidelity' or 'aic'", spec)
                     )
                 sel = wind.select_order(
-                    c, dt, p_max=p_max, f_max=f_max, regularise=regularise, **selection_options
+                    c,
+                    dt,
+                    p_max=p_max,
+                    f_max=f_max,
+                    regularise=regularise,
+                    stop_at_fidelity=spec == "fidelity",
+                    **selection_options,
                 )
                 sels[c] = sel
                 p = sel.p_fidelity if spec == "fidelity" else sel.p_aic
