@@ -10,7 +10,9 @@ Measured in one run, so that only ratios matter across machines:
 ``realisations_per_second``
     AR streams of u and w together (:class:`~torchbuffet.wind.WindSimulator`, fidelity orders),
     4096-step realisations per second at batch 1, 64, 1024 in float32 and float64, the stream
-    consumed chunk by chunk (nothing stored). ``realisations_per_second_p4`` is the same at p = 4.
+    consumed chunk by chunk (nothing stored). ``realisations_per_second_p4`` is the same at p = 4
+    (with ``machine_bound_realisations_per_second_p4`` and ``efficiency_p4``). Batches above 64
+    run in a fresh process (``--worker``), whose peak memory is ``peak_rss_mb``.
 ``machine_bound_realisations_per_second``
     This machine's ceiling for the same work: batch / max(t_normals, t_flops) with t_normals =
     the normals of a run at the measured :func:`torch.randn` rate of the same dtype and chunk
@@ -171,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     n_t = args.n_t or (128 if quick else N_T)
     batches = (1, 8, 128) if quick else (1, 64, 1024)
     p_max = 4 if quick else args.p_max
-    chunk = 64
+    chunk = 32
     sections: dict = {}
     clock = time.perf_counter()
 
@@ -209,7 +211,11 @@ def main(argv: list[str] | None = None) -> int:
             models_p4[c], t = _fit(wind, c, 4)
             times.append(t)
         fits[c]["p4"] = min(times)
-        models_fid[c], fits[c]["p_fidelity"] = _fit(wind, c, orders[c])
+        times = []
+        for _ in range(repeats):
+            models_fid[c], t = _fit(wind, c, orders[c])
+            times.append(t)
+        fits[c]["p_fidelity"] = min(times)
     out["fit_seconds"] = {
         "p4": fits["u"]["p4"] + fits["w"]["p4"],
         "p_fidelity": fits["u"]["p_fidelity"] + fits["w"]["p_fidelity"],
@@ -226,10 +232,13 @@ def main(argv: list[str] | None = None) -> int:
     rates_p4: dict = {}
     bounds: dict = {}
     detail: dict = {}
+    bounds_p4: dict = {}
+    detail_p4: dict = {}
     big = [b for b in batches if b > 64]
     worker = _run_worker(orders, big, n_t, chunk) if big else {}
     for dtype, name in ((torch.float32, "float32"), (torch.float64, "float64")):
         rates[name], rates_p4[name], bounds[name], detail[name] = {}, {}, {}, {}
+        bounds_p4[name], detail_p4[name] = {}, {}
         for b in batches:
             if b in big:  # measured in a fresh process, which also gives the streaming peak RSS
                 t, t4 = worker[name][str(b)]["fidelity"], worker[name][str(b)]["p4"]
@@ -242,11 +251,18 @@ def main(argv: list[str] | None = None) -> int:
             bound, parts = machine_bound(orders, n, b, n_t, dtype, chunk, repeats)
             bounds[name][str(b)] = bound
             detail[name][str(b)] = {**parts, "efficiency": (b / t) / bound, "seconds": t}
+            bound4, parts4 = machine_bound({"u": 4, "w": 4}, n, b, n_t, dtype, chunk, repeats)
+            bounds_p4[name][str(b)] = bound4
+            detail_p4[name][str(b)] = {**parts4, "efficiency": (b / t4) / bound4, "seconds": t4}
     out["realisations_per_second"] = rates
     out["realisations_per_second_p4"] = rates_p4
     out["machine_bound_realisations_per_second"] = bounds
     out["machine_bound_detail"] = detail
     out["efficiency"] = {d: {b: v["efficiency"] for b, v in detail[d].items()} for d in detail}
+    out["machine_bound_realisations_per_second_p4"] = bounds_p4
+    out["efficiency_p4"] = {
+        d: {b: v["efficiency"] for b, v in detail_p4[d].items()} for d in detail_p4
+    }
 
     sections["ar_streams"] = time.perf_counter() - clock - sum(sections.values())
 

@@ -88,3 +88,18 @@ def test_given_bad_names_or_heights_when_from_points_then_errors():
         WindField.qingzhou(n_pts=2).spectrum("v", [0.1])
     with pytest.raises(ConfigurationError, match="n_lags"):
         WindField.qingzhou(n_pts=2).covariance("u", 0.1, -1)
+
+
+def test_given_field_and_simulator_when_pickled_then_round_trip():
+    # Sweeps may ship these objects to worker processes.
+    import pickle
+
+    from torchbuffet.wind import WindSimulator
+
+    wind = WindField.qingzhou(n_pts=3)
+    sim = WindSimulator.from_field(wind, 0.1, order=2)
+    wind2, sim2 = pickle.loads(pickle.dumps((wind, sim)))
+    assert np.allclose(wind2.cross_spectrum("u", [0.1]), wind.cross_spectrum("u", [0.1]))
+    a = sim.simulate(2, 10, seed=3)[0]
+    b = sim2.simulate(2, 10, seed=3)[0]
+    assert np.allclose(a.numpy(), b.numpy())

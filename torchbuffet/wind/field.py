@@ -24,7 +24,6 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -108,8 +107,10 @@ class WindField:
             )
         object.__setattr__(self, "points", _frozen(pts))
         object.__setattr__(self, "mean_speed", _frozen(U))
-        object.__setattr__(self, "spectra", MappingProxyType(dict(self.spectra)))
-        object.__setattr__(self, "coherences", MappingProxyType(dict(self.coherences)))
+        # Plain dicts (copied) rather than mapping proxies, so that fields pickle for
+        # multi-process sweeps; treat them as read-only.
+        object.__setattr__(self, "spectra", dict(self.spectra))
+        object.__setattr__(self, "coherences", dict(self.coherences))
 
     # ---------------------------------------------------------------------------- constructors
 
@@ -569,8 +570,8 @@ class WindSimulator:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mean_speed", _frozen(self.mean_speed))
-        object.__setattr__(self, "generators", MappingProxyType(dict(self.generators)))
-        object.__setattr__(self, "selections", MappingProxyType(dict(self.selections)))
+        object.__setattr__(self, "generators", dict(self.generators))
+        object.__setattr__(self, "selections", dict(self.selections))
 
     @property
     def components(self) -> tuple[str, ...]:
