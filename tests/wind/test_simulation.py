@@ -187,4 +187,6 @@ def test_given_bad_stream_arguments_when_called_then_errors(model):
         next(model.stream(1, 10, seed=0, dtype=torch.float16))
     with pytest.raises(ConfigurationError, match="seed"):
         next(model.stream(1, 10, seed=-1))
+    with pytest.raises(ConfigurationError, match="first_realisation"):
+        next(model.stream(1, 10, seed=0, first_realisation=1.5))
     assert isinstance(model, ARModel) and "order p = 3" in model.summary()

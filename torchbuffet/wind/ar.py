@@ -403,13 +403,19 @@ def aic(R_N: np.ndarray, p: int, n_samples: int) -> float:
 # --------------------------------------------------------------------------------------------
 
 
+def _index(what: str, value) -> int:
+    """An integer >= 0 (seeds and realisation indices key the noise generators)."""
+    if isinstance(value, bool) or not float(value).is_integer() or int(value) < 0:
+        raise ConfigurationError(expected_given(what, "an integer >= 0", value))
+    return int(value)
+
+
 class _Noise:
     """Per-realisation standard normals, read in time order (see the module docstring)."""
 
     def __init__(self, seed: int, key: tuple[int, ...], first: int, batch: int, n: int):
-        if isinstance(seed, bool) or int(seed) != seed or int(seed) < 0:
-            raise ConfigurationError(expected_given("seed", "an integer >= 0", seed))
-        nonnegative("first_realisation", first)
+        seed = _index("seed", seed)
+        first = _index("first_realisation", first)
         self.n = n
         self.gens = [
             np.random.Generator(

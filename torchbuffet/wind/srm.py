@@ -43,7 +43,7 @@ import torch
 
 from .._checks import positive, positive_int
 from ..errors import ConfigurationError, expected_given
-from .ar import _check_dtype, component_key
+from .ar import _check_dtype, _index, component_key
 
 __all__ = ["SRMGenerator"]
 
@@ -203,8 +203,8 @@ class SRMGenerator:
 
     def _phases(self, seed: int, first: int, batch: int) -> np.ndarray:
         """Φ_ml per realisation, shape (batch, n_pts, N)."""
-        if isinstance(seed, bool) or int(seed) != seed or int(seed) < 0:
-            raise ConfigurationError(expected_given("seed", "an integer >= 0", seed))
+        seed = _index("seed", seed)
+        first = _index("first_realisation", first)
         key = (1, component_key(self.component))
         out = np.empty((batch, self.n_pts, self.n_freq))
         for b in range(batch):
