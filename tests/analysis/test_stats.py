@@ -111,3 +111,26 @@ def test_given_bad_series_when_statistics_then_shape_errors():
         stats.correlation(np.zeros((10, 1, 2)), 2, [(0, 5)])
     with pytest.raises(ConfigurationError, match="< n_t"):
         stats.correlation(np.zeros((10, 1, 2)), 10, [(0, 1)])
+
+
+def test_given_chunked_streams_when_streaming_welch_then_equals_scipy_welch_average():
+    # Given 3 realisations of 2 series fed in uneven chunks (segments must not straddle the
+    # chunk boundaries nor two realisations), when the streaming estimate is formed, then it is
+    # scipy.signal.welch's (hann, 50 % overlap, constant detrend) averaged over the realisations,
+    # to round-off.
+    from scipy import signal as sps
+
+    from torchbuffet.analysis.stats import StreamingWelch
+
+    rng = np.random.default_rng(3)
+    n_t, batch, n = 1000, 3, 2
+    x = rng.normal(size=(n_t, batch, n)).cumsum(0) * 0.1 + rng.normal(size=(n_t, batch, n))
+    sw = StreamingWelch(128, fs=10.0)
+    tr = sw.tracker(batch, n)
+    for a, b in [(0, 5), (5, 300), (300, 301), (301, 1000)]:
+        tr.update(torch.as_tensor(x[a:b]))
+    sw.add(tr)
+    f, S = sw.result()
+    f_ref, S_ref = sps.welch(x, fs=10.0, nperseg=128, axis=0)
+    np.testing.assert_allclose(f, f_ref)
+    np.testing.assert_allclose(S, S_ref.mean(axis=1), rtol=1e-12, atol=0)

@@ -40,6 +40,7 @@ __all__ = [
     "NormalityCheck",
     "PSDEstimate",
     "RunningMoments",
+    "StreamingWelch",
     "correlation",
     "correlation_target",
     "ensemble_coherence",
@@ -511,3 +512,88 @@ class RunningMoments:
             f"mean {self.mean.mean():.4g}, std {self.std.mean():.4g}, rms {self.rms.mean():.4g}, "
             f"max|x| {self.max_abs.mean():.4g}"
         )
+
+
+class _WelchTracker:
+    """Segment buffer of one batch of series for :class:`StreamingWelch` (internal)."""
+
+    def __init__(self, owner: StreamingWelch, batch: int, n_series: int):
+        self.owner = owner
+        self.batch, self.n_series = batch, n_series
+        self.pending = torch.zeros((0, batch, n_series), dtype=torch.float64)
+        self.sum = torch.zeros((owner.nperseg // 2 + 1, n_series), dtype=torch.float64)
+        self.segments = 0
+
+    def update(self, x) -> None:
+        """Append samples, shape (n_t, batch, n_series); complete segments are transformed."""
+        x = torch.as_tensor(x).to(torch.float64)
+        if x.shape[1:] != (self.batch, self.n_series):
+            raise ShapeError(
+                f"chunk: expected shape (n_t, {self.batch}, {self.n_series}), got {tuple(x.shape)}"
+            )
+        buf = torch.cat([self.pending, x], 0)
+        o = self.owner
+        n_seg = 0 if buf.shape[0] < o.nperseg else 1 + (buf.shape[0] - o.nperseg) // o.step
+        if n_seg:
+            # (n_seg, nperseg, batch, n_series) windows of the buffer, without copies
+            segs = buf.unfold(0, o.nperseg, o.step)[:n_seg].permute(0, 3, 1, 2)
+            segs = segs - segs.mean(1, keepdim=True)  # detrend="constant", as scipy's default
+            spec = torch.fft.rfft(segs * o.window[None, :, None, None], dim=1)
+            self.sum += (spec.real**2 + spec.imag**2).sum(dim=(0, 2))
+            self.segments += n_seg * self.batch
+        self.pending = buf[n_seg * o.step :]
+
+
+class StreamingWelch:
+    """Welch PSD of long streams, fed chunk by chunk (no history kept beyond one segment).
+
+    Same estimate as :func:`scipy.signal.welch` with ``window="hann"``, ``noverlap=nperseg//2``,
+    ``detrend="constant"``, ``scaling="density"``, one-sided, averaged over every realisation of
+    every batch. Segments never straddle two realisations.
+
+    Parameters
+    ----------
+    nperseg : int
+        Segment length [samples].
+    fs : float
+        [Hz] sampling frequency.
+
+    Examples
+    --------
+    >>> w = StreamingWelch(256, fs=10.0)
+    >>> tr = w.tracker(batch, n_series)      # one per batch of realisations
+    >>> for chunk in chunks: tr.update(chunk)  # (n_t, batch, n_series)
+    >>> w.add(tr); f, S = w.result()         # S: (n_f, n_series)
+    """
+
+    def __init__(self, nperseg: int, fs: float):
+        self.nperseg = positive_int("nperseg [samples]", nperseg)
+        self.fs = positive("fs [Hz]", fs)
+        self.step = self.nperseg - self.nperseg // 2
+        win = signal.get_window("hann", self.nperseg)
+        self.window = torch.as_tensor(win, dtype=torch.float64)
+        self._scale = 1.0 / (self.fs * float((win**2).sum()))
+        self._sum: torch.Tensor | None = None
+        self._count = 0
+
+    def tracker(self, batch: int, n_series: int) -> _WelchTracker:
+        """A segment buffer for one batch of ``batch`` realisations of ``n_series`` series."""
+        return _WelchTracker(self, positive_int("batch", batch), positive_int("n_series", n_series))
+
+    def add(self, tracker: _WelchTracker) -> None:
+        """Add a finished tracker's periodograms to the ensemble average."""
+        self._sum = tracker.sum.clone() if self._sum is None else self._sum + tracker.sum
+        self._count += tracker.segments
+
+    def result(self) -> tuple[np.ndarray, np.ndarray]:
+        """Frequencies [Hz] (n_f,) and the one-sided PSD (n_f, n_series) [unit²/Hz]."""
+        if not self._count:
+            raise ConfigurationError(
+                expected_given("StreamingWelch", "at least one complete segment", 0)
+            )
+        psd = self._sum.numpy() * (self._scale / self._count)
+        psd[1:] *= 2.0
+        if self.nperseg % 2 == 0:
+            psd[-1] /= 2.0  # the Nyquist bin has no negative-frequency twin
+        f = np.fft.rfftfreq(self.nperseg, 1.0 / self.fs)
+        return f, psd

@@ -1164,6 +1164,8 @@ def qingzhou_modal_model(
         "parameters": asdict(br.parameters),
         "energy_fractions": qm.classification.fractions.tolist(),
         "energy_fraction_columns": ["longitudinal", "lateral", "vertical", "torsional", "tower"],
+        # [m] span lengths from x = 0, used to place the mid- and quarter-span stations
+        "spans": list(SPANS),
     }
     if br.equilibrium is not None:
         meta["pretension_residual_max_m"] = br.equilibrium.max_residual
