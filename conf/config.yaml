@@ -16,6 +16,8 @@ defaults:
   - hydra: default
   - _self_
 
+# buffeting (Monte Carlo time domain + frequency-domain cross-check) | wind (the field alone)
+job: buffeting
 # [m/s] mean wind speed at deck height
 U: 42.0
 # float64 (default) or float32 (throughput)
@@ -24,6 +26,9 @@ dtype: float64
 threads: null
 # progress bars on long work
 progress: true
+# speeds [m/s] scanned for the critical (flutter) speed of the self-excited model: [lo, hi, n]
+flutter:
+  speeds: [5.0, 150.0, 30]
 # what the job writes besides results.json
 outputs:
   figures: true

@@ -34,48 +34,11 @@ import json
 import time
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-import numpy as np
-
-from torchbuffet.analysis import stats
+from torchbuffet.plots import wind_validation_figures
 from torchbuffet.wind import WindField, WindSimulator
 
 DT = 0.1
 POINTS_1BASED = (44, 43, 33)
-
-
-def _series_figure(t, x, comp: str, title: str, path: Path) -> None:
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
-    for ax, pt in zip(axes, POINTS_1BASED):
-        ax.plot(t, x[:, 0, pt - 1], lw=0.6)
-        ax.set_ylabel(f"{comp} at {pt} [m/s]")
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def _psd_figure(wind, x, comp: str, model, title: str, path: Path) -> None:
-    est = stats.welch_psd(x, DT, nperseg=1024, detrend=False)
-    f_t = np.geomspace(0.003, 0.5 / DT, 300)
-    S_t = wind.target_spectrum(comp, f_t, DT)
-    S_ar = model.auto_spectrum(f_t)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2))
-    for ax, pt in zip(axes, POINTS_1BASED):
-        est.plot(pt - 1, ax=ax, label=f"simulated ({est.n_averages} realisations)")
-        ax.loglog(f_t, S_ar[:, pt - 1], "C1-", lw=1.0, label=f"S_AR, p = {model.order}")
-        ax.loglog(f_t, S_t[:, pt - 1], "k--", lw=1.2, label="target S(f)")
-        ax.set_title(f"point {pt}")
-        ax.set_ylim(S_t[-1, pt - 1] / 3, S_t[:, pt - 1].max() * 5)
-        ax.legend(fontsize=7)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -112,50 +75,10 @@ def main(argv: list[str] | None = None) -> int:
     u, w = sim.simulate(batch, n_t, seed=args.seed)
     t_sim = time.perf_counter() - t0
     u, w = u.numpy(), w.numpy()
-    t = DT * np.arange(n_t)
-    mu, mw = sim.generators["u"], sim.generators["w"]
 
-    _series_figure(
-        t, u, "u", "Fig. 6.10 analogue: along-wind fluctuations", out / "fig_6_10_u_series.png"
+    wind_validation_figures(
+        wind, sim, u, w, out, points=[p - 1 for p in POINTS_1BASED], selections=selections
     )
-    _psd_figure(
-        wind,
-        u,
-        "u",
-        mu,
-        "Fig. 6.11 analogue: along-wind PSD (Davenport target)",
-        out / "fig_6_11_u_psd.png",
-    )
-    _series_figure(
-        t, w, "w", "Fig. 6.13 analogue: vertical fluctuations", out / "fig_6_13_w_series.png"
-    )
-    _psd_figure(
-        wind,
-        w,
-        "w",
-        mw,
-        "Fig. 6.14 analogue: vertical PSD (Lumley–Panofsky target)",
-        out / "fig_6_14_w_psd.png",
-    )
-
-    pairs = [(43, 43), (43, 32), (43, 42)]  # 0-based: 44–44, 44–33, 44–43
-    max_lag = min(400, n_t // 4)
-    est = stats.correlation(u, max_lag, pairs, dt=DT)
-    lags_t, R_t = stats.correlation_target(wind, "u", DT, max_lag, pairs)
-    fig, ax = plt.subplots(figsize=(8, 5))
-    labels = ("1: auto 44", "2: cross 44–33", "3: cross 44–43")
-    for k, lab in enumerate(labels):
-        (line,) = ax.plot(est.lags, est.correlation[:, k], lw=0.9, label=lab)
-        ax.plot(lags_t, R_t[:, k], "--", color=line.get_color(), lw=0.9)
-    ax.set_xlabel("τ [s]")
-    ax.set_ylabel("R [m²/s²]")
-    ax.set_title(
-        f"Fig. 6.12 analogue: u correlation functions ({batch} realisations; dashed: target (4.7))"
-    )
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "fig_6_12_correlation.png", dpi=120)
-    plt.close(fig)
 
     summary: dict = {
         "field": wind.notes,
@@ -175,14 +98,6 @@ def main(argv: list[str] | None = None) -> int:
         "quick": args.quick,
     }
     if selections:
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-        for ax, c in zip(axes, ("u", "w")):
-            sel = selections[c]
-            selections[c].plot(ax=ax)
-            ax.set_title(f"{c}: AIC picks p = {sel.p_aic}, fidelity picks p = {sel.p_fidelity}")
-        fig.tight_layout()
-        fig.savefig(out / "fig_order_selection.png", dpi=120)
-        plt.close(fig)
         for c, sel in selections.items():
             summary[f"selection_{c}"] = {
                 "p_aic": sel.p_aic,

@@ -1,0 +1,16 @@
+# Deck section aerodynamics of the Qingzhou bridge (Section 6.4, Appendix 2; ERRATA 3-5, 8, 11).
+rho: 1.225                # [kg/m^3]; the APDL script uses 1.237
+drag_reference: D         # C_D = 1.365 on the depth D = 2.69 m (ERRATA 5); "B" reproduces the APDL
+# Aerodynamic admittance of the buffeting forces. The time domain supports "unity" (the thesis's
+# choice); the frequency-domain cross-check also takes sears | liepmann | davenport.
+admittance: unity
+# Flutter derivatives (Appendix 2) used by the rational and tabulated models
+derivatives:
+  attack_angle: 0.0       # [deg] -3, 0 or 3
+  h4_a4: zero             # ERRATA 11: "zero" or "minus_k_h2" (the thesis's relation 6.2)
+  extrapolation: clamp    # outside the tested U/(fB): clamp (with a warning), scaled, or error
+# Rational-function fit (Eq. 5.19, ERRATA 8-9)
+rfa:
+  n_lags: 2
+  apparent_mass: false
+  poles: per_pair         # or "shared" (Roger: fewer lag states)

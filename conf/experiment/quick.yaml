@@ -1,0 +1,10 @@
+# @package _global_
+# Smoke test of the whole chain in seconds: low fixed AR order, few modes, short records.
+defaults:
+  - override /mc: quick
+bridge:
+  n_modes: 12
+wind:
+  ar_order: 4
+outputs:
+  figures: true

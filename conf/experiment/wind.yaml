@@ -1,0 +1,4 @@
+# @package _global_
+# The wind field alone: Figs. 6.10-6.14 (points 44, 43, 33) with their targets, and the order
+# selection of the AR model. Run with:  torchbuffet +experiment=wind
+job: wind

@@ -1,0 +1,2 @@
+# No self-excited forces: buffeting forces only.
+name: none
