@@ -50,6 +50,8 @@ from torchbuffet.wind import ARModel, SRMGenerator, WindField, WindSimulator
 
 DT = 0.1
 N_T = 4096
+# FLOPs per timed GEMM-rate loop; --quick lowers it (the quick mode only checks the keys).
+GEMM_FLOPS = 2e8
 
 
 def _best(fn, repeats: int) -> float:
@@ -87,7 +89,7 @@ def _gemm_rate(batch: int, k: int, n: int, dtype, repeats: int) -> float:
     A = torch.randn(batch, k, dtype=dtype)
     W = torch.randn(k, n, dtype=dtype) * 1e-3
     C = torch.zeros(batch, n, dtype=dtype)
-    reps = max(3, int(2e8 / (2 * batch * k * n)))
+    reps = max(3, int(GEMM_FLOPS / (2 * batch * k * n)))
 
     def run():
         for _ in range(reps):
@@ -169,6 +171,9 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(_worker(spec["orders"], spec["batches"], spec["n_t"], spec["chunk"])))
         return 0
     quick = args.quick
+    global GEMM_FLOPS
+    if quick:
+        GEMM_FLOPS = 2e6
     repeats = 1 if quick else 3
     n_t = args.n_t or (128 if quick else N_T)
     batches = (1, 8, 128) if quick else (1, 64, 1024)

@@ -5,6 +5,7 @@ sweep:
   dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
   subdir: ${hydra.job.num}_${hydra.job.override_dirname}
 job:
+  name: torchbuffet
   chdir: false
   config:
     override_dirname:
@@ -14,3 +15,17 @@ callbacks:
     # After a multirun, collects every job's results.json into sweep_summary.json and
     # rms_vs_speed.png (Fig. 6.34).
     _target_: torchbuffet.cli.AggregateSweep
+help:
+  app_name: torchbuffet
+  header: |-
+    torchbuffet: batched Monte Carlo time-domain buffeting analysis of long-span bridges.
+    The default job simulates the Qingzhou bridge at U = 42 m/s with Lin's rational
+    self-excited forces and cross-checks the RMS against the frequency-domain solution.
+    Examples:
+      torchbuffet U=28 self_excited=quasi_steady
+      torchbuffet -m U=24,28,32,36 self_excited=none,quasi_steady,rational
+      torchbuffet +experiment=wind        (the wind field alone)
+      torchbuffet +experiment=quick       (a smoke run)
+  footer: |-
+    Results go to outputs/runs/<date>/<time>/ (sweeps: outputs/multirun/...).
+    Documentation: README.md; conventions: the torchbuffet package docstring.
