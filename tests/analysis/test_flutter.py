@@ -1,6 +1,6 @@
 """Flutter and divergence: p-k and state-space drivers against classical flat-plate solutions.
 
-Reference section (documented in tests/analysis/_flat_plate.py): a bridge-like flat plate,
+Reference section (torchbuffet.analysis.flat_plate.FlatPlateSection()): a bridge-like flat plate,
 B = 30 m, m = 20 000 kg/m, I = 2.5e6 kg m²/m, f_h = 0.2 Hz, f_α = 0.5 Hz, ρ = 1.225 kg/m³,
 elastic axis and mass centre at mid-chord (a = x_α = 0), no structural damping unless stated.
 Mass ratio m/(πρb²) = 23.1, r/b = 0.745.
@@ -15,6 +15,14 @@ import pytest
 import scipy.linalg
 
 from torchbuffet.aero.self_excited import LinearSelfExcited
+from torchbuffet.analysis.flat_plate import (
+    FlatPlateOperator,
+    FlatPlateSection,
+    jones_function,
+    jones_rfa,
+    theodorsen_function,
+)
+from torchbuffet.analysis.flat_plate import classical_flutter as _classical_flutter
 from torchbuffet.analysis.flutter import (
     aeroelastic_modes,
     divergence_speed,
@@ -26,16 +34,14 @@ from torchbuffet.analysis.flutter import (
 from torchbuffet.errors import ConfigurationError, ShapeError
 from torchbuffet.structure.modal import ModalModel
 
-from ._flat_plate import (
-    Section,
-    TheodorsenOperator,
-    classical_flutter,
-    jones,
-    jones_rfa,
-    theodorsen,
-)
 
-SECTION = Section()
+def classical_flutter(section):
+    """(speed [m/s], frequency [Hz]) of the independent k-method solution."""
+    res = _classical_flutter(section)
+    return res.speed, res.frequency
+
+
+SECTION = FlatPlateSection()
 SPEEDS = np.arange(5.0, 161.0, 5.0)
 
 
@@ -46,7 +52,7 @@ def classical():
 
 @pytest.fixture(scope="module")
 def pk_theodorsen():
-    return pk_flutter(SECTION.matrices(), lambda U: TheodorsenOperator(SECTION, U), SPEEDS)
+    return pk_flutter(SECTION.matrices(), lambda U: FlatPlateOperator(SECTION, U), SPEEDS)
 
 
 def test_given_theodorsen_plate_when_pk_then_matches_classical_k_method(classical, pk_theodorsen):
@@ -80,11 +86,11 @@ def test_given_structural_damping_when_pk_then_root_solves_the_damped_determinan
     # Given viscous structural damping ζ = 0.5 %, when p-k finds the neutral point, then
     # (U_cr, ω_cr) makes the full impedance -ω²M + iωC + K - Q_se(ω) singular, and damping
     # raises the flutter speed above the undamped value.
-    sec = Section(zeta_h=0.005, zeta_alpha=0.005)
+    sec = FlatPlateSection(zeta_h=0.005, zeta_alpha=0.005)
     m, c, k = sec.matrices()
-    res = pk_flutter((m, c, k), lambda U: TheodorsenOperator(sec, U), SPEEDS)
+    res = pk_flutter((m, c, k), lambda U: FlatPlateOperator(sec, U), SPEEDS)
     w = 2 * np.pi * res.critical_frequency
-    z = -(w**2) * m + 1j * w * c + k - TheodorsenOperator(sec, res.critical_speed).transfer(w)[0]
+    z = -(w**2) * m + 1j * w * c + k - FlatPlateOperator(sec, res.critical_speed).transfer(w)[0]
     sv = np.linalg.svd(z, compute_uv=False)
     # ω and U are converged to ~1e-10 relative, so the smallest singular value relative to the
     # largest is of that order times the condition of the problem; 1e-7 leaves margin.
@@ -106,7 +112,7 @@ def test_given_jones_rfa_when_state_space_then_equals_pk_with_same_rational_mode
     # Jones's approximation departs from C(k) by at most ~1-2 % in |C| over 0 < k < 1, so the
     # RFA flutter speed is within 2 % of the exact Theodorsen value.
     k = np.linspace(0.01, 1.0, 200)
-    assert np.max(np.abs(jones(k) - theodorsen(k))) < 0.02
+    assert np.max(np.abs(jones_function(k) - theodorsen_function(k))) < 0.02
     assert ss.critical_speed == pytest.approx(classical[0], rel=0.02)
 
 
@@ -115,7 +121,7 @@ def test_jones_rfa_transfer_is_theodorsen_operator_with_jones_circulation():
     # RFA test relies on: its transfer must equal the direct formula with C = Jones.
     w = np.linspace(0.05, 6.0, 11)
     for U in (20.0, 90.0):
-        direct = TheodorsenOperator(SECTION, U, circulation=jones).transfer(w)
+        direct = FlatPlateOperator(SECTION, U, circulation=jones_function).transfer(w)
         rfa = jones_rfa(SECTION, U).transfer(w)
         np.testing.assert_allclose(rfa, direct, rtol=1e-12, atol=1e-9 * np.abs(direct).max())
 
@@ -196,13 +202,13 @@ def test_given_flat_plate_when_divergence_search_then_matches_quasi_steady_close
     # moment slope about mid-chord is 2πρU²b²(a + ½), so U_div = sqrt(k_α / (πρb²)) for a = 0.
     m, c, k = SECTION.matrices()
     res = divergence_speed(
-        (m, c, k), lambda U: TheodorsenOperator(SECTION, U), speeds=np.arange(5.0, 400.0, 5.0)
+        (m, c, k), lambda U: FlatPlateOperator(SECTION, U), speeds=np.arange(5.0, 400.0, 5.0)
     )
     expected = np.sqrt(k[1, 1] / (np.pi * SECTION.rho * SECTION.b**2))
     assert res.speed == pytest.approx(expected, rel=1e-8)
     # The diverging deformation is the null vector of the static stiffness K - K_ae(U_div):
     # twist θ with the heave that its (downward) lift produces.
-    k_static = k - TheodorsenOperator(SECTION, res.speed).transfer(0.0)[0].real
+    k_static = k - FlatPlateOperator(SECTION, res.speed).transfer(0.0)[0].real
     assert np.linalg.norm(k_static @ res.mode) < 1e-6 * np.linalg.norm(k)
     assert res.mode[0].real * res.mode[1].real < 0
 
@@ -214,7 +220,7 @@ def test_no_divergence_returns_none():
 
 def test_given_stable_sweep_then_no_critical_speed_and_plot_runs():
     res = pk_flutter(
-        SECTION.matrices(), lambda U: TheodorsenOperator(SECTION, U), np.arange(5.0, 60.0, 10.0)
+        SECTION.matrices(), lambda U: FlatPlateOperator(SECTION, U), np.arange(5.0, 60.0, 10.0)
     )
     assert res.critical_speed is None and res.kind is None
     assert "no critical speed" in res.summary()
@@ -244,7 +250,7 @@ def test_tracking_follows_structural_modes_from_modal_model():
         tributary_lengths=[0.5, 0.5],
         generalised_masses=[SECTION.m, SECTION.I],
     )
-    res = pk_flutter(mm, lambda U: TheodorsenOperator(SECTION, U), [5.0, 10.0, 20.0, 40.0])
+    res = pk_flutter(mm, lambda U: FlatPlateOperator(SECTION, U), [5.0, 10.0, 20.0, 40.0])
     assert res.frequencies[0] == pytest.approx([SECTION.f_h, SECTION.f_alpha], rel=0.05)
     assert np.all(np.diff(res.damping_ratios[:, 0]) > 0)
 
@@ -252,7 +258,7 @@ def test_tracking_follows_structural_modes_from_modal_model():
 def test_state_space_needs_state_matrix():
     with pytest.raises(ConfigurationError, match="state_matrix"):
         state_space_flutter(
-            SECTION.matrices(), lambda U: TheodorsenOperator(SECTION, U), [10.0, 20.0]
+            SECTION.matrices(), lambda U: FlatPlateOperator(SECTION, U), [10.0, 20.0]
         )
 
 

@@ -64,6 +64,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -71,7 +72,11 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
-from .._checks import check_shape, finite_array, positive, positive_int
+from .._checks import check_shape, finite_array, positive, positive_int, reject_unknown
+from .._registry import Registry
+from ..aero.flutter_derivatives import ExtrapolationWarning
+from ..aero.rational import fit_rational
+from ..aero.self_excited import build_self_excited, frequency_domain_operator
 from ..errors import (
     ConfigurationError,
     ConvergenceError,
@@ -81,6 +86,7 @@ from ..errors import (
 from ..structure.modal import ModalModel
 
 __all__ = [
+    "SELF_EXCITED_MODELS",
     "AeroelasticModes",
     "DivergenceResult",
     "FlutterResult",
@@ -89,6 +95,8 @@ __all__ = [
     "modal_aerodynamic_damping",
     "pk_flutter",
     "selberg_flutter_speed",
+    "self_excited_factory",
+    "self_excited_operator",
     "state_space_flutter",
 ]
 
@@ -148,6 +156,33 @@ def _as_transfer(self_excited: Any, n: int, what: str = "self_excited") -> Trans
         return q
 
     return transfer
+
+
+@contextmanager
+def _summarised_extrapolation(what: str):
+    """Collect the ExtrapolationWarnings of tabulated flutter derivatives into one warning.
+
+    A table read outside its U/(fB) range warns at every evaluation, and a quadrature or a p-k
+    sweep evaluates the operator thousands of times; the warnings are recorded here and reported
+    once, with their count and the first message. Other warnings are re-issued unchanged.
+    """
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always", ExtrapolationWarning)
+        try:
+            yield
+        finally:
+            caught = list(rec)
+    ext = [w for w in caught if issubclass(w.category, ExtrapolationWarning)]
+    for w in caught:
+        if not issubclass(w.category, ExtrapolationWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if ext:
+        warnings.warn(
+            f"{what}: the self-excited operator read its flutter-derivative tables outside their "
+            f"range in {len(ext)} evaluations and extrapolated them; first: {ext[0].message}",
+            ExtrapolationWarning,
+            stacklevel=3,
+        )
 
 
 def _speeds(speeds: Any, *, min_len: int = 1) -> np.ndarray:
@@ -682,6 +717,7 @@ def _kind(lam: complex, omega_scale: float) -> str:
 # ---------------------------------------------------------------------------------------------
 # p-k sweep
 # ---------------------------------------------------------------------------------------------
+@_summarised_extrapolation("pk_flutter")
 def pk_flutter(
     structure: Any,
     self_excited: Callable[[float], Any],
@@ -1063,3 +1099,113 @@ def selberg_flutter_speed(
         * ft
         * math.sqrt((1 - (fh / ft) ** 2) * math.sqrt(m * i) / (rho * b**3))
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# self-excited models by name (frequency-domain analysis and flutter sweeps)
+# ---------------------------------------------------------------------------------------------
+#: Registry of the self-excited models the frequency-domain analysis accepts by name: name ->
+#: builder ``(modal, section, U, **options) -> operator with .transfer(omega)``.
+SELF_EXCITED_MODELS = Registry("frequency-domain self-excited model")
+
+
+@SELF_EXCITED_MODELS.register("none")
+def _build_none(modal, section, U, **options):
+    """No self-excited forces (the aerodynamics package's zero operator, which keeps U)."""
+    return build_self_excited("none", modal, section, U, **options)
+
+
+@SELF_EXCITED_MODELS.register("quasi_steady", "quasi-steady", "qs")
+def _build_quasi_steady(modal, section, U, **options):
+    """Quasi-steady strip theory (thesis case 1): :func:`~torchbuffet.aero.self_excited.
+    build_quasi_steady` (options ``discretisation``, ``lateral``, ``rayleigh_beta``, ...)."""
+    return build_self_excited("quasi_steady", modal, section, U, **options)
+
+
+@SELF_EXCITED_MODELS.register("rational", "rfa", "lin")
+def _build_rational(modal, section, U, **options):
+    """Lin's rational model (thesis case 2): :func:`~torchbuffet.aero.self_excited.
+    build_rational` (options ``rfa`` or ``derivatives`` + ``fit_options``, ``pairs``, ...)."""
+    return build_self_excited("rational", modal, section, U, **options)
+
+
+@SELF_EXCITED_MODELS.register("tabulated", "flutter_derivatives", "derivatives")
+def _build_tabulated(modal, section, U, *, derivatives=None, **options):
+    """Flutter derivatives used directly at every ω (K = ωB/U):
+    :func:`~torchbuffet.aero.self_excited.frequency_domain_operator` (options ``pairs``,
+    ``discretisation``, ``lateral``). ``derivatives`` (a FlutterDerivatives source) is required."""
+    if derivatives is None:
+        raise ConfigurationError(
+            expected_given(
+                "derivatives for the 'tabulated' model",
+                "a FlutterDerivatives source, e.g. qingzhou_flutter_derivatives(0.0)",
+                None,
+            )
+        )
+    reject_unknown("self-excited model 'tabulated'", options, _TABULATED_OPTIONS)
+    return frequency_domain_operator(modal, section, U, derivatives, **options)
+
+
+_TABULATED_OPTIONS = ("pairs", "discretisation", "lateral")
+
+
+def self_excited_operator(name: str | Callable, modal: Any, section: Any, U: float, **options):
+    """A self-excited operator at one mean wind speed, by model name.
+
+    Parameters
+    ----------
+    name : str or callable
+        ``"none"``, ``"quasi_steady"``, ``"rational"`` (a fitted RFA, thesis case 2) or
+        ``"tabulated"`` (flutter derivatives evaluated at every frequency, e.g. the Appendix 2
+        tables), see :data:`SELF_EXCITED_MODELS`; or a user builder
+        ``(modal, section, U, **options) -> operator``.
+    modal : ModalModel
+        The structure.
+    section : SectionAero
+        The deck section (B, ρ, static coefficients).
+    U : float
+        [m/s] mean wind speed.
+    **options
+        Options of the model's builder (unknown ones raise
+        :class:`~torchbuffet.errors.ConfigurationError`).
+
+    Returns
+    -------
+    LinearSelfExcited or FrequencyDomainSelfExcited
+        An object with ``.transfer(omega)``; the ``LinearSelfExcited`` models also have a state
+        matrix (exact eigenvalues).
+    """
+    builder = SELF_EXCITED_MODELS.resolve(name)
+    try:
+        return builder(modal, section, U, **options)
+    except TypeError as exc:
+        if "unexpected keyword" in str(exc):
+            raise ConfigurationError(f"self-excited model {name!r}: {exc}") from exc
+        raise
+
+
+def self_excited_factory(
+    name: str | Callable, modal: Any, section: Any, **options
+) -> Callable[[float], Any]:
+    """A factory ``U [m/s] -> operator`` for speed sweeps (:func:`pk_flutter`,
+    :func:`state_space_flutter`, :func:`divergence_speed`).
+
+    The same as calling :func:`self_excited_operator` at each speed, except that a
+    ``"rational"`` model given ``derivatives`` (and optional ``fit_options``) is fitted once here
+    rather than at every speed (the RFA is speed-independent).
+
+    Parameters
+    ----------
+    name, modal, section, **options
+        As for :func:`self_excited_operator`.
+    """
+    builder = SELF_EXCITED_MODELS.resolve(name)
+    if builder is _build_rational and options.get("rfa") is None and "derivatives" in options:
+        opts = dict(options)
+        rfa = fit_rational(opts.pop("derivatives"), **(opts.pop("fit_options", None) or {}))
+        options = {**opts, "rfa": rfa}
+
+    def factory(U: float):
+        return self_excited_operator(builder, modal, section, U, **options)
+
+    return factory

@@ -79,7 +79,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from .._checks import finite_array, positive_int
+from .._checks import finite_array, positive, positive_int
+from ..aero.buffeting import modal_buffeting_matrices, modal_buffeting_transfer
+from ..aero.section import SectionAero
 from ..errors import (
     AeroelasticInstabilityError,
     ConfigurationError,
@@ -89,15 +91,25 @@ from ..errors import (
     expected_given,
 )
 from ..structure.modal import ModalModel
-from .flutter import AeroelasticModes, _as_transfer, _structural_matrices, aeroelastic_modes
+from ..wind.field import WindField
+from .flutter import (
+    AeroelasticModes,
+    _as_transfer,
+    _structural_matrices,
+    _summarised_extrapolation,
+    aeroelastic_modes,
+    self_excited_operator,
+)
 
 __all__ = [
     "BuffetingResponse",
     "TabulatedModalLoad",
     "WindModalLoad",
     "buffeting_response",
+    "frequency_domain_buffeting",
     "frequency_response",
     "modal_response_spectrum",
+    "wind_buffeting_load",
 ]
 
 _COMPONENTS = {"p": 0, "lateral": 0, "h": 1, "vertical": 1, "theta": 2, "torsional": 2, "θ": 2}
@@ -220,11 +232,16 @@ class WindModalLoad:
         [Hz] frequency grid of the tabulated inputs, shape (n_f,).
     max_chunk_bytes : int
         Memory bound of one chunk of cross-spectra.
+    limits : (float, float), optional
+        [Hz] the frequency range on which callable inputs are defined, e.g. (0, f_N) for the
+        spectrum of an AR model sampled at Δt (ERRATA 15); reported as :attr:`band`, which
+        :func:`buffeting_response` takes as its default integration band.
 
     Notes
     -----
     For the AR-model validation pass the AR model's own spectrum S_AR(f) as ``S_uu``/``S_ww``
-    (and the band up to the Nyquist frequency, ERRATA 15), not the target spectra.
+    (and the band up to the Nyquist frequency, ERRATA 15), not the target spectra;
+    :func:`wind_buffeting_load` with ``spectra="ar"`` does this.
     """
 
     S_uu: Any
@@ -233,6 +250,7 @@ class WindModalLoad:
     G_w: Any = None
     f: Any = None
     max_chunk_bytes: int = 1 << 22
+    limits: tuple[float, float] | None = None
     _table: TabulatedModalLoad | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -245,6 +263,15 @@ class WindModalLoad:
                 )
             )
         positive_int("max_chunk_bytes", self.max_chunk_bytes)
+        if self.limits is not None:
+            lo, hi = (float(x) for x in self.limits)
+            if not (math.isfinite(lo) and lo >= 0 and hi > lo):
+                raise ConfigurationError(
+                    expected_given(
+                        "limits [Hz]", "(f_lo, f_hi), 0 <= f_lo < f_hi <= inf", self.limits
+                    )
+                )
+            object.__setattr__(self, "limits", (lo, hi))
         pairs = self._pairs()
         # Arrays with a leading length-1 axis are frequency-independent, not tabulated.
         tabulated = any(not callable(x) and np.shape(x)[:1] != (1,) for pair in pairs for x in pair)
@@ -267,8 +294,14 @@ class WindModalLoad:
 
     @property
     def band(self) -> tuple[float, float] | None:
-        """[Hz] the tabulated range when any input is tabulated, else ``None``."""
-        return None if self._table is None else self._table.band
+        """[Hz] the tabulated range when any input is tabulated (within ``limits`` when both are
+        given), else ``limits`` (``None`` when not given)."""
+        if self._table is None:
+            return self.limits
+        lo, hi = self._table.band
+        if self.limits is not None:
+            lo, hi = max(lo, self.limits[0]), min(hi, self.limits[1])
+        return lo, hi
 
     def _values(self, x, f: np.ndarray, sl: slice, what: str) -> np.ndarray:
         if callable(x):
@@ -311,12 +344,7 @@ class WindModalLoad:
                     raise ShapeError(
                         f"G_{comp}: expected shape ({nb} or 1, {n_modes}, {n_pts}), got {g.shape}"
                     )
-                # (G S) Gᴴ in real arithmetic when both are real (quasi-steady loads, real
-                # coherence), which halves the work of the dominant n_modes·n_pts² product.
-                if np.isrealobj(s) and np.isrealobj(g):
-                    out[sl] += (g @ s) @ np.swapaxes(g, -1, -2)
-                else:
-                    out[sl] += (g @ s) @ np.conj(np.swapaxes(g, -1, -2))
+                out[sl] += _matmul(_matmul(g, s), np.conj(np.swapaxes(g, -1, -2)))
         return out
 
     def __call__(self, f: np.ndarray) -> np.ndarray:
@@ -325,6 +353,48 @@ class WindModalLoad:
         if self._table is not None:
             return self._table(f)
         return self._assemble(f)
+
+
+def _static_aero_stiffness(transfer, modes: AeroelasticModes):
+    """Re Q_se(ω → 0), (n, n) (0 without self-excited forces).
+
+    Tabulated flutter derivatives are defined for K > 0 only (U/(fB) < ∞): their static limit is
+    whatever the table's extrapolation policy gives as K → 0, so it is read at ω = 1e-9 times the
+    lowest aeroelastic frequency, where the stiffness terms K² X*(K) have reached that limit to
+    ~1e-9 and the damping terms iK² X* (≈ iK · KX*) vanish. With ``extrapolation="error"`` the
+    table raises here (and would at the low-frequency quadrature nodes anyway).
+    """
+    if transfer is None:
+        return 0.0
+    try:
+        return transfer(np.array([0.0]))[0].real
+    except ConfigurationError:
+        w = np.abs(modes.eigenvalues)
+        w_ref = float(np.min(w[w > 0])) if np.any(w > 0) else 1.0
+        return transfer(np.array([1e-9 * w_ref]))[0].real
+
+
+def _matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b by real matrix products of the real and imaginary parts.
+
+    The dominant product of the modal load, G S Gᴴ (n_modes · n_pts² per frequency), mixes a
+    real G (unit admittance) with a complex S (AR model spectra) or is real altogether. numpy's
+    stacked matmul has no BLAS path for mixed real/complex operands and is slow for complex
+    ones, so the product is split into real BLAS products, of which only the non-zero ones are
+    formed (one for real·real, two for real·complex, four for complex·complex).
+    """
+    ar, br = a.real, b.real
+    ai = a.imag if np.iscomplexobj(a) else None
+    bi = b.imag if np.iscomplexobj(b) else None
+    re = ar @ br
+    if ai is not None and bi is not None:
+        re = re - ai @ bi
+    im = None
+    if bi is not None:
+        im = ar @ bi
+    if ai is not None:
+        im = ai @ br if im is None else im + ai @ br
+    return re if im is None else re + 1j * im
 
 
 def _call_load(load: Callable, f: np.ndarray, n: int) -> np.ndarray:
@@ -932,6 +1002,36 @@ def buffeting_response(
         If the coupled system is unstable at this speed (flutter or divergence): a stationary
         response does not exist.
     """
+    with _summarised_extrapolation("buffeting_response"):
+        return _buffeting_response(
+            structure,
+            load,
+            self_excited=self_excited,
+            band=band,
+            rtol=rtol,
+            n_gauss=n_gauss,
+            peaks=peaks,
+            background=background,
+            max_nodes=max_nodes,
+            backend=backend,
+            dtype=dtype,
+        )
+
+
+def _buffeting_response(
+    structure: Any,
+    load: Callable[[np.ndarray], np.ndarray],
+    *,
+    self_excited: Any = None,
+    band: tuple[float, float] | None = None,
+    rtol: float = 1e-4,
+    n_gauss: int = 6,
+    peaks: Sequence[tuple[float, float]] | np.ndarray | None = None,
+    background: bool = True,
+    max_nodes: int = 100_000,
+    backend: str = "numpy",
+    dtype=np.float64,
+) -> BuffetingResponse:
     cd = _complex_dtype(dtype)
     rd = np.float32 if cd == np.complex64 else np.float64
     m, c, k = _structural_matrices(structure)
@@ -971,7 +1071,7 @@ def buffeting_response(
 
     h0 = None
     if background:
-        z0 = k - (0.0 if transfer is None else transfer(np.array([0.0]))[0].real)
+        z0 = k - _static_aero_stiffness(transfer, modes)
         try:
             h0 = np.linalg.inv(z0)
         except np.linalg.LinAlgError as exc:
@@ -1053,4 +1153,297 @@ def buffeting_response(
         U=U,
         n_panels=int(leaves["lo"].size),
         n_evaluations=quad.n_evaluations,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# wiring: wind description + deck section -> modal load; the one-call analysis
+# ---------------------------------------------------------------------------------------------
+def _x_matches(points: np.ndarray, modal: ModalModel) -> bool:
+    # 1 mm along the deck: coordinates rebuilt from the same spans agree to round-off
+    return points.shape[0] == modal.n_pts and np.allclose(points[:, 0], modal.x, rtol=0, atol=1e-3)
+
+
+def _wind_sources(wind: Any, spectra: str | None, modal: ModalModel):
+    """(kind, {"u": S_uu(f), "w": S_ww(f)}, mean speeds or None, Nyquist frequency or None)."""
+    if spectra not in (None, "target", "ar"):
+        raise ConfigurationError(expected_given("spectra", "None, 'target' or 'ar'", spectra))
+    if isinstance(wind, WindField):
+        if spectra == "ar":
+            raise ConfigurationError(
+                expected_given(
+                    "wind for spectra='ar'",
+                    "the AR models: WindSimulator.from_field(field, dt) or {'u': ARModel, "
+                    "'w': ARModel}",
+                    "a WindField",
+                )
+            )
+        if not {"u", "w"} <= set(wind.components):
+            raise ConfigurationError(
+                expected_given("wind.components", "'u' and 'w'", wind.components)
+            )
+        if not _x_matches(wind.points, modal):
+            raise ShapeError(
+                f"wind points: expected the {modal.n_pts} load points of the modal model "
+                f"(use field.with_points(modal.coordinates)), got {wind.n_pts} points"
+            )
+        sources = {c: (lambda f, c=c: wind.cross_spectrum(c, f)) for c in "uw"}
+        return "target", sources, np.asarray(wind.mean_speed, dtype=float), None
+    if spectra == "target":
+        raise ConfigurationError(
+            expected_given("wind for spectra='target'", "a WindField", type(wind).__name__)
+        )
+    gens = getattr(wind, "generators", wind)
+    if not isinstance(gens, Mapping) or not {"u", "w"} <= set(gens):
+        raise ConfigurationError(
+            expected_given(
+                "wind",
+                "a WindField, a WindSimulator or a mapping {'u': ARModel, 'w': ARModel}",
+                type(wind).__name__,
+            )
+        )
+    dts = set()
+    for c in "uw":
+        g = gens[c]
+        if not (hasattr(g, "spectrum") and hasattr(g, "dt")):
+            raise ConfigurationError(
+                expected_given(
+                    f"wind generator {c!r} for spectra='ar'",
+                    "an ARModel (with .spectrum(f)); for the SRM use the WindField's target",
+                    type(g).__name__,
+                )
+            )
+        if g.n_pts != modal.n_pts:
+            raise ShapeError(
+                f"wind generator {c!r}: expected {modal.n_pts} points (those of the modal "
+                f"model), got {g.n_pts}"
+            )
+        dts.add(float(g.dt))
+    if len(dts) != 1:
+        raise ConfigurationError(
+            expected_given("AR models' dt [s]", "the same time step for u and w", sorted(dts))
+        )
+    mean = getattr(wind, "mean_speed", None)
+    sources = {c: gens[c].spectrum for c in "uw"}
+    return "ar", sources, None if mean is None else np.asarray(mean, dtype=float), 0.5 / dts.pop()
+
+
+class _AdmittanceInfluence:
+    """G_u(f), G_w(f) with admittance from one call of modal_buffeting_transfer per chunk of
+    frequencies (WindModalLoad asks for G_u and then G_w at the same frequencies)."""
+
+    def __init__(self, section, modal, U, admittance):
+        self.args = (section, modal, U)
+        self.admittance = admittance
+        self._key: bytes | None = None
+        self._value: tuple[np.ndarray, np.ndarray] | None = None
+
+    def _both(self, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        f = np.ascontiguousarray(f, dtype=float)
+        key = f.tobytes()
+        if key != self._key:
+            self._value = modal_buffeting_transfer(*self.args, f, admittance_spec=self.admittance)
+            self._key = key
+        return self._value
+
+    def u(self, f: np.ndarray) -> np.ndarray:
+        return self._both(f)[0]
+
+    def w(self, f: np.ndarray) -> np.ndarray:
+        return self._both(f)[1]
+
+
+def wind_buffeting_load(
+    modal: ModalModel,
+    section: SectionAero,
+    wind: Any,
+    U: float | np.ndarray | None = None,
+    *,
+    admittance: Any = "unity",
+    spectra: str | None = None,
+    band: tuple[float, float] | None = None,
+    max_chunk_bytes: int = 1 << 22,
+) -> WindModalLoad:
+    """Modal buffeting-force cross-spectra of the turbulence on a deck: S_QQ = Σ_c G_c S_cc G_cᴴ.
+
+    The modal influence G_c [modal force per (m/s)] of the quasi-steady buffeting forces
+    (thesis Eq. 5.4, ERRATA 3 and 5, tributary lengths) comes from
+    :func:`~torchbuffet.aero.buffeting.modal_buffeting_matrices` (unit admittance) or
+    :func:`~torchbuffet.aero.buffeting.modal_buffeting_transfer`; the turbulence cross-spectra
+    from the wind package. u and w are independent.
+
+    Parameters
+    ----------
+    modal : ModalModel
+        The structure; the wind must be given at its load points.
+    section : SectionAero
+        The deck section.
+    wind : WindField, WindSimulator or mapping
+        A :class:`~torchbuffet.wind.WindField` (its target cross-spectra, Eq. 4.8), or the AR
+        models of a :class:`~torchbuffet.wind.WindSimulator` (or a mapping
+        ``{"u": ARModel, "w": ARModel}``) whose own spectra S_AR(f) are used.
+    U : float or array_like, optional
+        [m/s] mean wind speed at the deck (scalar or per load point, shape (n_pts,)); default the
+        wind's mean speed. When both are known they must agree (the spectra depend on it).
+    admittance : str, callable or mapping
+        Aerodynamic admittance, as ``admittance_spec`` of
+        :func:`~torchbuffet.aero.buffeting.modal_buffeting_transfer` (default ``"unity"``, the
+        thesis's choice, Section 6.4).
+    spectra : {None, "target", "ar"}
+        ``"target"`` needs a WindField, ``"ar"`` the AR models; None picks by the type of
+        ``wind``. S_AR lives on [0, f_N], f_N = 1/(2Δt) (ERRATA 15): the time-domain simulation
+        reproduces it, not the target, so validations of the simulation use ``"ar"``.
+    band : (float, float), optional
+        [Hz] frequency range of the load, reported as ``load.band`` (the default integration band
+        of :func:`buffeting_response`). Default (0, f_N) for AR spectra and (0, ∞) for the target;
+        give (0, f_N) with the target to compare it with an AR model band-limited at Δt.
+    max_chunk_bytes : int
+        Memory bound of one chunk of (n_f, n_pts, n_pts) cross-spectra.
+
+    Returns
+    -------
+    WindModalLoad
+        Callable ``f [Hz] (n_f,) -> S_QQ (n_f, n_modes, n_modes)`` [modal force² / Hz].
+    """
+    if not isinstance(modal, ModalModel):
+        raise ConfigurationError(expected_given("modal", "a ModalModel", type(modal).__name__))
+    if not isinstance(section, SectionAero):
+        raise ConfigurationError(expected_given("section", "a SectionAero", type(section).__name__))
+    kind, sources, mean, f_n = _wind_sources(wind, spectra, modal)
+    if U is None:
+        if mean is None:
+            raise ConfigurationError(
+                expected_given("U [m/s]", "a mean speed (the AR models do not carry one)", None)
+            )
+        U = mean
+    else:
+        u_arr = finite_array("U [m/s]", U)
+        if u_arr.ndim > 1 or np.any(u_arr <= 0):
+            raise ConfigurationError(
+                expected_given("U [m/s]", "a value > 0 or one per load point", U)
+            )
+        if mean is not None and not np.allclose(mean, u_arr, rtol=1e-6, atol=0):
+            raise ConfigurationError(
+                expected_given(
+                    "U [m/s]",
+                    "the wind's mean speed at the load points",
+                    f"U = {U} vs wind {mean.min():.4g}..{mean.max():.4g} m/s",
+                )
+            )
+        U = u_arr if u_arr.ndim else float(u_arr)
+    if band is None:
+        band = (0.0, f_n) if kind == "ar" else None
+    elif kind == "ar" and float(band[1]) > f_n * (1 + 1e-12):
+        raise ConfigurationError(
+            expected_given("band [Hz] with AR spectra", f"f_hi <= f_N = {f_n:g} Hz", band)
+        )
+    if isinstance(admittance, str) and admittance.lower() == "unity":
+        g_u, g_w = modal_buffeting_matrices(section, modal, U)
+        g_u, g_w = g_u[None], g_w[None]
+    else:
+        infl = _AdmittanceInfluence(section, modal, U, admittance)
+        infl.u(np.array([1.0]))  # resolve the admittance specification now, not mid-quadrature
+        g_u, g_w = infl.u, infl.w
+    return WindModalLoad(
+        S_uu=sources["u"],
+        G_u=g_u,
+        S_ww=sources["w"],
+        G_w=g_w,
+        max_chunk_bytes=max_chunk_bytes,
+        limits=band,
+    )
+
+
+def frequency_domain_buffeting(
+    modal: ModalModel,
+    section: SectionAero,
+    wind: Any,
+    U: float | None = None,
+    *,
+    model: Any = "quasi_steady",
+    model_options: Mapping[str, Any] | None = None,
+    admittance: Any = "unity",
+    spectra: str | None = None,
+    band: tuple[float, float] | None = None,
+    rtol: float = 1e-4,
+    n_gauss: int = 6,
+    background: bool = True,
+    max_nodes: int = 100_000,
+    backend: str = "numpy",
+    dtype=np.float64,
+) -> BuffetingResponse:
+    """Frequency-domain buffeting of a bridge in one call: wind → loads → self-excited → response.
+
+    :func:`wind_buffeting_load` + :func:`~torchbuffet.analysis.flutter.self_excited_operator` +
+    :func:`buffeting_response`.
+
+    Parameters
+    ----------
+    modal : ModalModel
+        The structure.
+    section : SectionAero
+        The deck section.
+    wind : WindField, WindSimulator or mapping
+        See :func:`wind_buffeting_load`.
+    U : float, optional
+        [m/s] mean wind speed at the deck; default the wind's (which must then be uniform).
+    model : str, callable or operator
+        Self-excited model: a name of
+        :data:`~torchbuffet.analysis.flutter.SELF_EXCITED_MODELS` (``"none"``,
+        ``"quasi_steady"``, ``"rational"``, ``"tabulated"``), a builder
+        ``(modal, section, U, **options)``, or an operator built already (anything with
+        ``.transfer(omega)``).
+    model_options : mapping, optional
+        Options of the model (e.g. ``{"derivatives": qingzhou_flutter_derivatives(0.0)}`` for
+        ``"tabulated"``, ``{"rfa": rfa}`` for ``"rational"``).
+    admittance, spectra, band
+        See :func:`wind_buffeting_load`.
+    rtol, n_gauss, background, max_nodes, backend, dtype
+        See :func:`buffeting_response`.
+
+    Returns
+    -------
+    BuffetingResponse
+
+    Raises
+    ------
+    AeroelasticInstabilityError
+        If the aeroelastic system is unstable at U (no stationary response).
+    """
+    if U is None:
+        mean = getattr(wind, "mean_speed", None)
+        if mean is None:
+            raise ConfigurationError(expected_given("U [m/s]", "a mean wind speed", None))
+        mean = np.asarray(mean, dtype=float)
+        if not np.allclose(mean, mean.flat[0], rtol=1e-6, atol=0):
+            raise ConfigurationError(
+                expected_given(
+                    "U [m/s]",
+                    "given explicitly when the wind's mean speed varies along the deck",
+                    None,
+                )
+            )
+        U = float(mean.flat[0])
+    U = positive("U [m/s] mean wind speed", U)
+    load = wind_buffeting_load(
+        modal, section, wind, U, admittance=admittance, spectra=spectra, band=band
+    )
+    if hasattr(model, "transfer"):
+        if model_options:
+            raise ConfigurationError(
+                expected_given("model_options", "none for an operator built already", model_options)
+            )
+        op = model
+    else:
+        op = self_excited_operator(model, modal, section, U, **dict(model_options or {}))
+    return buffeting_response(
+        modal,
+        load,
+        self_excited=op,
+        rtol=rtol,
+        n_gauss=n_gauss,
+        background=background,
+        max_nodes=max_nodes,
+        backend=backend,
+        dtype=dtype,
     )
