@@ -11,29 +11,65 @@ batched solves) against two baselines measured in the same run:
   the same finite upper frequency, integrated by the trapezoidal rule (the gain of the adaptive
   grid); its RMS is compared with the adaptive result.
 
+With ``--qingzhou`` the same measurements are made on the real Qingzhou case at 42 m/s (87
+points, 30 modes, thesis Rayleigh damping, Section 6.3 wind) for each self-excited model (none,
+quasi-steady, rational, tabulated), with the target spectra, and for the quasi-steady model with
+AR model spectra.
+
 Only the ratios are meaningful across machines.
 
 Usage::
 
-    PYTHONPATH=. python scripts/bench_frequency_domain.py --json outputs/bench_fd.json [--quick]
+    PYTHONPATH=. python scripts/bench_frequency_domain.py --json outputs/bench_fd.json \
+        [--quick] [--qingzhou]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
 import time
+import warnings
 from pathlib import Path
 
-import numpy as np
 
-from torchbuffet.aero.self_excited import LinearSelfExcited
-from torchbuffet.analysis.frequency_domain import (
+def _threads_from_argv(argv: list[str], default: int = 1) -> int:
+    """The --threads value, read before numpy is imported (BLAS reads its thread count once)."""
+    for i, a in enumerate(argv):
+        if a == "--threads" and i + 1 < len(argv):
+            return int(argv[i + 1])
+        if a.startswith("--threads="):
+            return int(a.split("=", 1)[1])
+    return default
+
+
+# On shared, oversubscribed cores a multithreaded OpenBLAS spins and LAPACK calls (eig of the
+# 300 x 300 RFA state matrices) become ~10x slower; one BLAS thread per process is the robust
+# default here. An explicit --threads wins over the environment.
+_THREADS = _threads_from_argv(sys.argv)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    if any(a.startswith("--threads") for a in sys.argv):
+        os.environ[_var] = str(_THREADS)
+    else:
+        os.environ.setdefault(_var, str(_THREADS))
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from torchbuffet.aero import SectionAero, fit_rational, qingzhou_flutter_derivatives  # noqa: E402
+from torchbuffet.aero.flutter_derivatives import ExtrapolationWarning  # noqa: E402
+from torchbuffet.aero.self_excited import LinearSelfExcited  # noqa: E402
+from torchbuffet.analysis import self_excited_operator, wind_buffeting_load  # noqa: E402
+from torchbuffet.analysis.frequency_domain import (  # noqa: E402
     WindModalLoad,
     buffeting_response,
     modal_response_spectrum,
 )
-from torchbuffet.structure.modal import ModalModel
+from torchbuffet.structure.bridges.qingzhou import qingzhou_modal_model  # noqa: E402
+from torchbuffet.structure.modal import ModalModel  # noqa: E402
+from torchbuffet.wind import WindField, WindSimulator  # noqa: E402
 
 
 def problem(n_pts: int, n_modes: int, *, U: float = 36.0, seed: int = 0):
@@ -102,14 +138,8 @@ def naive(mm, load, op, f):
     return out
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", type=Path, required=True)
-    ap.add_argument("--quick", action="store_true", help="small problem (smoke test)")
-    args = ap.parse_args()
-    n_pts, n_modes = (21, 6) if args.quick else (87, 30)
-    mm, load, op = problem(n_pts, n_modes)
-
+def measure(mm, load, op) -> dict:
+    """Engine time and the two baselines (see the module docstring) for one problem."""
     t0 = time.perf_counter()
     res = buffeting_response(mm, load, self_excited=op)
     t_engine = time.perf_counter() - t0
@@ -124,6 +154,8 @@ def main() -> None:
 
     gamma = float(np.min(res.modes.damping_ratios * res.modes.frequencies))
     f_top = 4 * float(np.max(res.modes.frequencies))
+    if res.band[1] < f_top:
+        f_top = res.band[1]
     f_uni = np.arange(0.5 * gamma, f_top, 0.5 * gamma)
     t0 = time.perf_counter()
     s_uni = modal_response_spectrum(f_uni, mm, load, self_excited=op)
@@ -134,10 +166,9 @@ def main() -> None:
     cov_band = np.einsum("f,fmn->mn", res.weights[band], res.modal_psd[band].real)
     d = np.sqrt(np.diag(cov_band))
     rms_diff = float(np.max(np.abs(np.sqrt(np.diag(cov_uni)) / d - 1)))
-
-    out = {
-        "n_pts": n_pts,
-        "n_modes": n_modes,
+    return {
+        "n_pts": mm.n_pts,
+        "n_modes": mm.n_modes,
         "n_nodes": int(res.f.size),
         "n_evaluations": int(res.n_evaluations),
         "error_estimate": res.error_estimate,
@@ -149,8 +180,50 @@ def main() -> None:
         "uniform_s": t_uniform,
         "speedup_vs_uniform": t_uniform / t_engine,
         "max_rel_modal_rms_diff_vs_uniform": rms_diff,
-        "midspan_rms": res.rms(points=[n_pts // 2])[0].tolist(),
+        "midspan_rms": res.rms(points=[mm.n_pts // 2])[0].tolist(),
     }
+
+
+def qingzhou_problems(U: float = 42.0):
+    """The Qingzhou case (87 points, 30 modes, thesis Rayleigh damping) at U for each
+    self-excited model, with the target wind spectra and with AR(8) model spectra (Δt = 0.1 s;
+    the order only changes the cost of S_AR by its p n_pts² term)."""
+    mm = qingzhou_modal_model(rayleigh="thesis")
+    sec = SectionAero.qingzhou()
+    field = WindField.qingzhou(U).with_points(mm.coordinates)
+    options = {
+        "none": {},
+        "quasi_steady": {},
+        "rational": {"rfa": fit_rational(qingzhou_flutter_derivatives(0.0), n_lags=2)},
+        "tabulated": {"derivatives": qingzhou_flutter_derivatives(0.0, extrapolation="scaled")},
+    }
+    target = wind_buffeting_load(mm, sec, field)
+    for model, opts in options.items():
+        yield f"{model}/target", mm, target, self_excited_operator(model, mm, sec, U, **opts)
+    sim = WindSimulator.from_field(field, 0.1, order={"u": 8, "w": 8})
+    op = self_excited_operator("quasi_steady", mm, sec, U)
+    yield "quasi_steady/ar", mm, wind_buffeting_load(mm, sec, sim), op
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", type=Path, required=True)
+    ap.add_argument("--quick", action="store_true", help="small problem (smoke test)")
+    ap.add_argument(
+        "--qingzhou", action="store_true", help="also the Qingzhou case for every model"
+    )
+    ap.add_argument("--threads", type=int, default=1, help="BLAS and torch threads (default 1)")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    n_pts, n_modes = (21, 6) if args.quick else (87, 30)
+    out = {"threads": args.threads, **measure(*problem(n_pts, n_modes))}
+    if args.qingzhou:
+        with warnings.catch_warnings():
+            # the tabulated model extrapolates its table at the low-frequency nodes by design
+            warnings.simplefilter("ignore", ExtrapolationWarning)
+            out["qingzhou_U42"] = {
+                name: measure(mm, load, op) for name, mm, load, op in qingzhou_problems()
+            }
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=2))
     print(json.dumps(out, indent=2))

@@ -37,25 +37,49 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
 import time
 import warnings
 from pathlib import Path
 
-import matplotlib
+
+def _threads_from_argv(argv: list[str], default: int = 1) -> int:
+    """The --threads value, read before numpy is imported (BLAS reads its thread count once)."""
+    for i, a in enumerate(argv):
+        if a == "--threads" and i + 1 < len(argv):
+            return int(argv[i + 1])
+        if a.startswith("--threads="):
+            return int(a.split("=", 1)[1])
+    return default
+
+
+# On shared, oversubscribed cores a multithreaded OpenBLAS spins and LAPACK calls (eig of the
+# 300 x 300 RFA state matrices) become ~10x slower; one BLAS thread per process is the robust
+# default here. An explicit --threads wins over the environment.
+_THREADS = _threads_from_argv(sys.argv)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    if any(a.startswith("--threads") for a in sys.argv):
+        os.environ[_var] = str(_THREADS)
+    else:
+        os.environ.setdefault(_var, str(_THREADS))
+
+import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt
-import numpy as np
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
 
-from torchbuffet.aero import (
+from torchbuffet.aero import (  # noqa: E402
     SectionAero,
     TheodorsenFlutterDerivatives,
     fit_rational,
     qingzhou_flutter_derivatives,
 )
-from torchbuffet.aero.flutter_derivatives import ExtrapolationWarning
-from torchbuffet.analysis import (
+from torchbuffet.aero.flutter_derivatives import ExtrapolationWarning  # noqa: E402
+from torchbuffet.analysis import (  # noqa: E402
     aeroelastic_modes,
     divergence_speed,
     frequency_domain_buffeting,
@@ -64,11 +88,11 @@ from torchbuffet.analysis import (
     self_excited_operator,
     state_space_flutter,
 )
-from torchbuffet.analysis.flat_plate import FlatPlateSection, classical_flutter
-from torchbuffet.dynamics.simulate import default_stations
-from torchbuffet.errors import AeroelasticInstabilityError
-from torchbuffet.structure.bridges.qingzhou import qingzhou_modal_model
-from torchbuffet.wind import WindField
+from torchbuffet.analysis.flat_plate import FlatPlateSection, classical_flutter  # noqa: E402
+from torchbuffet.dynamics.simulate import default_stations  # noqa: E402
+from torchbuffet.errors import AeroelasticInstabilityError  # noqa: E402
+from torchbuffet.structure.bridges.qingzhou import qingzhou_modal_model  # noqa: E402
+from torchbuffet.wind import WindField  # noqa: E402
 
 SPEEDS = (24.0, 28.0, 32.0, 36.0, 42.0)
 MODELS = ("none", "quasi_steady", "rational", "tabulated")
@@ -184,11 +208,13 @@ def split_at(res_by_model, point: int) -> dict:
 def flutter_block(mm, section, angles, quick: bool) -> dict:
     """Flutter speeds with the tabulated derivatives (p-k) and the refitted RFA (state space)."""
     out = {}
-    policies = ("scaled",) if quick else ("scaled", "clamp")
     speeds = FLUTTER_SPEEDS[::2] if quick else FLUTTER_SPEEDS
     results = {}
     for ang in angles:
         entry = {}
+        # 'clamp' (X* held constant) only at 0°: it shows how much the result rests on the
+        # extrapolation, and the sweep costs as much as the main one
+        policies = ("scaled", "clamp") if (ang == 0.0 and not quick) else ("scaled",)
         base = qingzhou_flutter_derivatives(ang)
         _v_lo, v_hi = _table_range(base)
         entry["table_reduced_velocity_range"] = {
@@ -373,7 +399,9 @@ def main() -> None:
     ap.add_argument("--json", type=Path, required=True, help="output JSON path")
     ap.add_argument("--quick", action="store_true", help="two speeds, 0° only (smoke test)")
     ap.add_argument("--out", type=Path, default=Path("outputs/frequency_domain_qingzhou"))
+    ap.add_argument("--threads", type=int, default=1, help="BLAS and torch threads (default 1)")
     args = ap.parse_args()
+    torch.set_num_threads(args.threads)
     args.out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
 
@@ -465,6 +493,7 @@ def main() -> None:
     )
     figs.append(plot_flutter({p: fres[p][(0.0, "scaled")] for p in models}, models, args.out))
     out["figures"] = figs
+    out["threads"] = args.threads
     out["total_time_s"] = time.perf_counter() - t_start
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=2))

@@ -312,3 +312,41 @@ def test_wiring_input_errors(deck, simulator):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         wind_buffeting_load(mm, SECTION, field, admittance="davenport")
+
+
+@pytest.mark.slow
+def test_qingzhou_script_quick_mode_runs(tmp_path):
+    # The study script (scripts/frequency_domain_qingzhou.py) in its quick mode: ~1 min on two
+    # shared cores, hence slow. Its numerics are covered by the fast tests above.
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / "fd.json"
+    subprocess.run(
+        [
+            sys.executable,
+            str(root / "scripts" / "frequency_domain_qingzhou.py"),
+            "--quick",
+            "--json",
+            str(out),
+            "--out",
+            str(tmp_path / "figs"),
+        ],
+        check=True,
+        cwd=root,
+        env={**os.environ, "PYTHONPATH": str(root)},
+        capture_output=True,
+    )
+    data = json.loads(out.read_text())
+    assert set(data["rms"]) == {"none", "quasi_steady", "rational", "tabulated"}
+    assert set(data["rms"]["none"]["42"]) == {"lateral", "vertical", "torsional"}
+    # 0.5 % modal damping: the quasi-steady torsional instability near 26 m/s
+    assert data["rms_modal_0.5pct"]["quasi_steady"]["42"] is None
+    assert "unstable" in data["rms_modal_0.5pct_notes"]["quasi_steady"]["42"]
+    fp = data["flat_plate"]
+    assert fp["pk"] == pytest.approx(fp["independent"], rel=5e-3)
+    assert all(Path(p).exists() for p in data["figures"])

@@ -39,6 +39,13 @@ Divergence (:func:`divergence_speed`)
     the generalised eigenproblem K x = U² K_1 x; otherwise the first sign change of
     det[K⁻¹(K - Re Q_se(ω=0; U))] is bracketed on a speed grid and refined by Brent's method.
 
+Self-excited models by name (:data:`SELF_EXCITED_MODELS`, :func:`self_excited_operator`,
+:func:`self_excited_factory`): ``none``, ``quasi_steady`` and ``rational`` are the aerodynamics
+package's :class:`~torchbuffet.aero.self_excited.LinearSelfExcited` builders; ``tabulated``
+evaluates flutter derivatives (e.g. Appendix 2) at every frequency through
+:func:`~torchbuffet.aero.self_excited.frequency_domain_operator` (p-k only: it has no state
+matrix).
+
 Critical speeds are bracketed on the user's speed grid (first sign change of a branch's damping,
 or of the largest real part) and refined by :func:`scipy.optimize.brentq`.
 

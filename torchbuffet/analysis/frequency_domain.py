@@ -21,6 +21,20 @@ Conventions
 * Cross-spectral matrices are (n_f, n_pts, n_pts), influence matrices (n_f or 1, n_modes, n_pts),
   modal spectra (n_f, n_modes, n_modes).
 
+From the wind and the section
+-----------------------------
+:func:`wind_buffeting_load` builds S_QQ from a :class:`~torchbuffet.wind.WindField` (its target
+cross-spectra, Eq. 4.8, over (0, ∞)) or from AR models (their own spectra S_AR on [0, f_N],
+ERRATA 15 — what a time-domain simulation reproduces), with the quasi-steady buffeting
+influence of :mod:`torchbuffet.aero.buffeting` (Eq. 5.4, ERRATA 3, 5) and an optional
+admittance. :func:`frequency_domain_buffeting` adds a self-excited model by name (``none``,
+``quasi_steady``, ``rational``, ``tabulated``; see
+:func:`~torchbuffet.analysis.flutter.self_excited_operator`) and runs
+:func:`buffeting_response`. Tabulated flutter derivatives are defined for K = ωB/U > 0 only;
+their static limit (for the background part) is read at a tiny ω, and their extrapolation
+outside the table follows the table's own policy (``"scaled"`` holds the quasi-steady-type
+products K X*, K² X*).
+
 Background and resonant parts
 -----------------------------
 The background response is the quasi-static response to the fluctuating loads — the structure
