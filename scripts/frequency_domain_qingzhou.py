@@ -27,6 +27,28 @@ Set-up
 Where a model is unstable at a speed (a root of the coupled system with Re λ > 0) there is no
 stationary response: the RMS is ``null`` and ``rms_notes`` says which mode goes unstable.
 
+JSON
+----
+``rms`` / ``rms_modal_0.5pct``
+    model -> speed [m/s] -> {lateral [m], vertical [m], torsional [rad]} at mid-span (point 44);
+    ``*_notes`` (instabilities), ``*_details`` (grid, error estimate, least-damped mode, and
+    for ``tabulated`` the share of variance from frequencies where some derivative is
+    extrapolated).
+``split_background_resonant``
+    preset -> {mid-span, quarter-span} -> model -> {total, background, resonant} at 42 m/s.
+``flutter_speed``
+    angle [deg] -> m/s: p-k, tabulated derivatives, 0.5 % modal damping, "scaled" extrapolation;
+    ``flutter_speed_state_space_rfa`` the same from the RFA state matrix; ``flutter`` has both
+    presets, the "clamp" policy at 0°, the reduced velocity at flutter against the table, the
+    flutter-mode participation and the quasi-steady model (state space, divergence).
+``flat_plate``
+    {pk, independent, selberg, rfa, ...} [m/s] for the classical 2-DOF plate.
+``timing_s``
+    seconds per preset, model and speed (and ``total_time_s``).
+
+Figures: ``psd_{vertical,lateral,torsional}_U42.png`` (cf. Figs. 6.21, 6.22), and
+``flutter_pk_tabulated_0deg.png`` (frequency and damping of the branches against U).
+
 Usage::
 
     PYTHONPATH=. python scripts/frequency_domain_qingzhou.py --json outputs/fd_qingzhou.json \
@@ -504,6 +526,7 @@ def main() -> None:
                 for k in (
                     "rms",
                     "rms_modal_0.5pct",
+                    "split_background_resonant",
                     "flutter_speed",
                     "flutter_speed_state_space_rfa",
                     "flat_plate",
