@@ -253,21 +253,15 @@ def build(cfg: DictConfig) -> dict[str, Any]:
 # ====================================================================== jobs
 def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     """Frequency-domain RMS and PSDs at the stations, driven by the AR models' own spectra."""
-    from .aero.buffeting import modal_buffeting_matrices
     from .aero.self_excited import QuasiSteadyNonlinear
-    from .analysis.frequency_domain import WindModalLoad, buffeting_response
+    from .analysis.frequency_domain import buffeting_response, wind_buffeting_load
 
     modal, section, wind = objs["modal"], objs["section"], objs["wind"]
     se = objs["self_excited"]
     if isinstance(se, QuasiSteadyNonlinear):
         se = se.linearise(modal)
-    g_u, g_w = modal_buffeting_matrices(section, modal, result.U)
-    load = WindModalLoad(
-        S_uu=wind.generators["u"].spectrum,
-        G_u=g_u[None],
-        S_ww=wind.generators["w"].spectrum,
-        G_w=g_w[None],
-    )
+    # S_AR on [0, f_N] (ERRATA 15): the spectra the time-domain forces actually have.
+    load = wind_buffeting_load(modal, section, wind, result.U, spectra="ar")
     f_n = 0.5 / wind.dt
     t0 = time.perf_counter()
     fd = buffeting_response(modal, load, self_excited=se, band=(0.0, f_n))
