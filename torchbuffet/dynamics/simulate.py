@@ -22,7 +22,8 @@ Conventions
   order on the last axis.
 * For the linear models the simulated response is the *fluctuating* part; the mean (static) wind
   response is computed separately (:func:`static_response`) and reported beside it. The
-  non-linear quasi-steady model simulates the total response, starting from the static one.
+  non-linear quasi-steady model simulates the total response, starting from the static one
+  (with ``include_mean=False`` its loads are fluctuations and it starts at rest).
 * The wind is sampled at the wind time step Δt_w; the structure may take ``substeps`` Newmark
   steps per wind step, with the modal forces interpolated linearly in between. Outputs are at the
   wind samples.
@@ -33,10 +34,44 @@ Conventions
   below e^(-6) ≈ 0.25 %.
 * Realisation r depends only on (seed, r): batches of any size, run in any order or on several
   machines (``first_realisation``), give the same realisations.
+* The engine runs on torch's intra-op thread pool as the caller configured it
+  (``torch.set_num_threads``); it never changes the thread count.
+
+Statistics
+----------
+Per realisation, the mean and the mean square of every deck DOF r = φ_rᵀ q follow from the time
+sums of the modal coordinates, Σ_t q_t and Σ_t q_t q_tᵀ (float64), as φ_rᵀ (Σ q)/n and
+φ_rᵀ (Σ q qᵀ) φ_r / n: 2 n_modes² flops per step instead of a pass over all 3 n_pts DOFs per
+statistic. Only max |·| needs the DOFs themselves; they are formed in short time blocks (so
+memory stays O(batch · n_pts) whatever the chunk length) and reduced with one min/max pass.
+
+The Monte Carlo standard error of an ensemble RMS is derived from the per-realisation
+statistics, which are independent across realisations (each record has its own noise and its
+own burn-in), so no assumption about the correlation in time is needed
+(:meth:`BuffetingResult.std_error`).
+
+Frequency-domain references of the same simulation
+--------------------------------------------------
+:meth:`BuffetingSimulation.frequency_domain` gives what the time-domain statistics estimate:
+
+* ``kind="discrete"``: the exact stationary response of the *discrete* scheme. One wind step of
+  the coupled Newmark scheme (substeps and the linear force interpolation folded in) is the
+  linear map x_{i+1} = A x_i + B0 f_i + B1 f_{i+1}, so the sampled response is
+  q̂ = H_d f̂ with H_d(z) = C (zI - A)⁻¹ (B0 + z B1) at z = e^{i2πfΔt}; the sampled modal
+  forces f_i = G_u u_i + G_w w_i have the one-sided spectrum S_f = Σ_c G_c S_AR,c G_cᵀ of the
+  AR models on [0, f_N]. S_q = H_d S_f H_dᴴ is periodic in f, so the trapezoidal rule on a
+  uniform grid converges geometrically: on M = 2 n_f points per period its error is the
+  response autocovariance at lag M Δt (aliasing), ≈ r^M for the largest pole radius r of the
+  scheme and the AR models.
+* ``kind="continuous"``: the classical frequency-domain solution
+  (:func:`~torchbuffet.analysis.frequency_domain.buffeting_response`) of the continuous
+  equations with the same load spectrum on [0, f_N] (ERRATA 15). It differs from the discrete
+  one by the time discretisation (the trapezoidal rule elongates periods by
+  ≈ (ωΔt)²/12, about 1 % at 0.55 Hz and Δt = 0.1 s).
 
 References
 ----------
-Thesis Sections 5.2-5.3 and 6.4; ERRATA 3, 6, 10.
+Thesis Sections 5.2-5.3 and 6.4; ERRATA 3, 6, 10, 15.
 """
 
 from __future__ import annotations
@@ -44,7 +79,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -56,8 +91,14 @@ from .._checks import nonnegative, positive, positive_int
 from ..aero.buffeting import modal_buffeting_matrices, modal_mean_forces
 from ..aero.section import SectionAero
 from ..aero.self_excited import LinearSelfExcited, QuasiSteadyNonlinear
-from ..analysis.stats import RunningMoments, StreamingWelch
-from ..errors import AeroelasticInstabilityError, ConfigurationError, ShapeError, expected_given
+from ..analysis.stats import StreamingWelch
+from ..errors import (
+    AeroelasticInstabilityError,
+    ConfigurationError,
+    ShapeError,
+    UnknownNameError,
+    expected_given,
+)
 from ..structure.modal import ModalModel
 from .newmark import Newmark, NewmarkState
 
@@ -209,7 +250,8 @@ class BuffetingResult:
     static : StaticResponse
         Mean wind response.
     total : bool
-        True if the simulated response includes the mean (non-linear model).
+        True if the simulated response includes the mean (non-linear model with its mean
+        forces).
     stations : dict
         Station name -> load-point index.
     histories : numpy.ndarray or None
@@ -267,13 +309,20 @@ class BuffetingResult:
     def std_error(self) -> np.ndarray:
         """Monte Carlo standard error of :meth:`std`, (n_pts, 3).
 
-        The realisations are independent, so SE(σ²) = sd_r(ms_r)/√R; by the delta method
-        SE(σ) = SE(σ²)/(2σ).
+        σ̂² = mean_r(ms_r) - μ̂², μ̂ = mean_r(m_r), is a smooth function of the two ensemble means
+        of the per-realisation time mean m_r and mean square ms_r. The records are independent
+        (own noise, own burn-in), so by the delta method σ̂² has the standard error
+        sd_r(ms_r - 2 μ̂ m_r)/√R (for μ̂ = 0, the linear models, this is sd_r(ms_r)/√R), and
+        SE(σ̂) = SE(σ̂²)/(2σ̂). Within one record the samples are correlated in time; that is
+        already inside the scatter of ms_r across records, so no correlation time is needed.
+        The estimate itself has about √(2/(R-1)) relative uncertainty (χ² with R - 1 dof).
         """
         r = self.n_realisations
         if r < 2:
             return np.full(self.mean.shape[1:], np.nan)
-        se_var = self.mean_square.std(0, ddof=1) / math.sqrt(r)
+        mu = self.mean.mean(0)
+        influence = self.mean_square - 2.0 * mu * self.mean
+        se_var = influence.std(0, ddof=1) / math.sqrt(r)
         s = self.std()
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(s > 0, se_var / (2 * s), np.nan)
@@ -495,8 +544,27 @@ class BuffetingSimulation:
         [m] a deck displacement amplitude treated as divergence (default 1000 m).
     dtype : torch.dtype, optional
         torch.float64 (default) or torch.float32.
-    critical_speed : float, optional
-        [m/s] flutter speed, when known, quoted by the stability pre-check.
+    critical_speed : float or callable, optional
+        [m/s] the critical (flutter or divergence) speed, when known, quoted by the stability
+        pre-check and by :class:`~torchbuffet.errors.AeroelasticInstabilityError`; or a factory
+        ``U [m/s] -> LinearSelfExcited`` of the model at other speeds, from which the pre-check
+        computes it (:func:`~torchbuffet.analysis.flutter.state_space_flutter` over
+        (0, U], only when the system is unstable at U).
+
+    Attributes
+    ----------
+    static : StaticResponse
+        Mean wind response.
+    burn_in : int
+        Wind steps simulated before recording.
+    max_growth_rate : float
+        [1/s] largest Re λ of the coupled (linearised) continuous system; ≥ 0 is unstable.
+    slowest_decay_rate : float or None
+        [1/s] smallest -Re λ when stable (sets the ``"auto"`` burn-in).
+    critical_speed : float or None
+        [m/s] as given, or computed from a factory when the system is unstable at U.
+    integrator : Newmark
+        The batched integrator (at Δt_w / substeps).
     """
 
     def __init__(
@@ -517,7 +585,7 @@ class BuffetingSimulation:
         max_iter: int = 50,
         displacement_bound: float = 1000.0,
         dtype: torch.dtype = torch.float64,
-        critical_speed: float | None = None,
+        critical_speed: float | Callable[[float], LinearSelfExcited] | None = None,
     ):
         if not isinstance(modal, ModalModel):
             raise ConfigurationError(expected_given("modal", "a ModalModel", modal))
@@ -572,6 +640,9 @@ class BuffetingSimulation:
             )
         self.self_excited = self_excited
         self.nonlinear = isinstance(self_excited, QuasiSteadyNonlinear)
+        # The non-linear model simulates the total response when its loads include the mean
+        # forces (starting from the static state), else the fluctuation (starting at rest).
+        self.total = self.nonlinear and bool(self_excited.include_mean)
         self.model = (
             "quasi_steady_nonlinear"
             if self.nonlinear
@@ -580,13 +651,12 @@ class BuffetingSimulation:
 
         # Modal influence of the turbulence (unit admittance, tributary lengths included).
         g_u, g_w = modal_buffeting_matrices(section, modal, self.U)
-        self._g = torch.as_tensor(np.concatenate([g_u, g_w], axis=1).T.copy(), dtype=dtype)
         # Shapes as one (n_modes, 3 n_pts) matrix: response[..., i, c] = q @ phi[:, 3 i + c].
         phi = np.transpose(modal.shapes, (2, 0, 1)).reshape(modal.n_modes, 3 * n_pts)
         self._phi = torch.as_tensor(phi.copy(), dtype=dtype)
-        self._phi_st = torch.as_tensor(
-            modal.shapes[list(self.stations.values())].transpose(2, 0, 1).copy(), dtype=dtype
-        )  # (n_modes, n_st, 3)
+        self._phi64 = torch.as_tensor(phi.copy(), dtype=torch.float64)
+        st = modal.shapes[list(self.stations.values())].transpose(2, 0, 1)  # (n_modes, n_st, 3)
+        self._phi_st = torch.as_tensor(st.reshape(modal.n_modes, -1).copy(), dtype=dtype)
 
         self.static = static_response(modal, section, self.U, self_excited=linear)
         if self.nonlinear:
@@ -595,21 +665,17 @@ class BuffetingSimulation:
             )
 
         # Stability of the coupled linear(ised) system, and the slowest decay for the burn-in.
-        lin = self_excited.linearise(modal) if self.nonlinear else linear
-        op = (
-            lin
-            if lin is not None
-            else LinearSelfExcited(
-                U=self.U,
-                stiffness=np.zeros((modal.n_modes,) * 2),
-                damping=np.zeros((modal.n_modes,) * 2),
-            )
-        )
-        eig = np.linalg.eigvals(
-            op.state_matrix(modal.mass_matrix, modal.damping_matrix, modal.stiffness_matrix)
-        )
+        self._linear_operator = self_excited.linearise(modal) if self.nonlinear else linear
+        eig = np.linalg.eigvals(self._state_matrix(self._linear_operator))
         self.max_growth_rate = float(eig.real.max())
+        factory = None
+        if callable(critical_speed) and not isinstance(critical_speed, int | float):
+            factory, critical_speed = critical_speed, None
+        elif critical_speed is not None:
+            critical_speed = positive("critical_speed [m/s]", critical_speed)
         if self.max_growth_rate >= 0:
+            if factory is not None:
+                critical_speed = self._critical_speed_from(factory)
             where = (
                 f" (critical speed {critical_speed:.4g} m/s)" if critical_speed is not None else ""
             )
@@ -646,9 +712,37 @@ class BuffetingSimulation:
             bound=q_bound,
             dtype=dtype,
         )
+        g_u_t, g_w_t = (torch.as_tensor(g.T.copy(), dtype=dtype) for g in (g_u, g_w))
+        self._g_u, self._g_w = g_u_t, g_w_t  # (n_pts, n_modes): forces = u @ G_uᵀ + w @ G_wᵀ
+        self._g_u_np, self._g_w_np = g_u, g_w
+        self._load_cache: dict[int, np.ndarray] = {}
         self._wind_chunk: torch.Tensor | None = None  # current (n_sub, b, 2 n_pts) for the load
 
     # ------------------------------------------------------------------ helpers
+    def _state_matrix(self, op: LinearSelfExcited | None) -> np.ndarray:
+        """First-order state matrix of the structure with the linear operator ``op``."""
+        m = self.modal
+        if op is None:
+            n = m.n_modes
+            op = LinearSelfExcited(U=self.U, stiffness=np.zeros((n, n)), damping=np.zeros((n, n)))
+        return op.state_matrix(m.mass_matrix, m.damping_matrix, m.stiffness_matrix)
+
+    def _critical_speed_from(self, factory: Callable[[float], Any]) -> float | None:
+        """Lowest critical speed in (0, U] of the model built by ``factory`` (state-space sweep).
+
+        The operator at U is unstable here, so g(U) = max Re λ >= 0 and a crossing exists below U
+        unless the system is unstable at all speeds of the grid (then None).
+        """
+        from ..analysis.flutter import state_space_flutter
+
+        def build(u: float):
+            op = factory(float(u))
+            return op.linearise(self.modal) if isinstance(op, QuasiSteadyNonlinear) else op
+
+        speeds = np.linspace(self.U / 40, self.U, 40)
+        result = state_space_flutter(self.modal, build, speeds)
+        return result.critical_speed
+
     def _burn_in_steps(self, burn_in, decay: float | None) -> int:
         if isinstance(burn_in, str):
             if burn_in != "auto":
@@ -685,6 +779,249 @@ class BuffetingSimulation:
         frac = torch.arange(1, s + 1, dtype=coarse.dtype) / s  # (s,)
         fine = prev.unsqueeze(1) + frac[None, :, None, None] * (coarse - prev).unsqueeze(1)
         return fine.reshape(-1, *coarse.shape[1:])
+
+    # ------------------------------------------------------------------ discrete map and FD
+    def discrete_map(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One wind step of the (linearised) scheme: x_{i+1} = A x_i + B0 f_i + B1 f_{i+1}.
+
+        x = (q, q̇, y_1..y_n_lag) (see :meth:`Newmark.discrete_map`) at the wind samples, f the
+        modal buffeting force at the wind samples. With ``substeps`` s > 1 the s Newmark steps
+        of one wind step, with the force interpolated linearly in between
+        (g_k = (1 - k/s) f_i + (k/s) f_{i+1}), compose to the same form::
+
+            A = A_1^s,   B0 = Σ_k A_1^{s-1-k} [(1 - k/s) B0_1 + (1 - (k+1)/s) B1_1],
+            B1 = Σ_k A_1^{s-1-k} [(k/s) B0_1 + ((k+1)/s) B1_1],      k = 0 .. s-1.
+
+        The monolithic map is used whatever ``scheme`` (the fixed-point iteration converges to
+        it); for the non-linear model the map of its linearisation is returned.
+
+        Returns
+        -------
+        A : numpy.ndarray
+            (n_s, n_s).
+        B0, B1 : numpy.ndarray
+            (n_s, n_modes).
+        """
+        m = self.modal
+        nm = Newmark(
+            m.mass_matrix,
+            m.damping_matrix,
+            m.stiffness_matrix,
+            self.dt,
+            self_excited=self._linear_operator,
+            beta=self.integrator.beta,
+            gamma=self.integrator.gamma,
+        )
+        a1, b01, b11 = nm.discrete_map()
+        s = self.substeps
+        a, b0, b1 = np.eye(a1.shape[0]), np.zeros_like(b01), np.zeros_like(b11)
+        for k in range(s):  # Horner-like accumulation: after step k, x_k in terms of f_i, f_{i+1}
+            b0 = a1 @ b0 + (1 - k / s) * b01 + (1 - (k + 1) / s) * b11
+            b1 = a1 @ b1 + (k / s) * b01 + ((k + 1) / s) * b11
+            a = a1 @ a
+        return a, b0, b1
+
+    def discrete_transfer(self, f) -> np.ndarray:
+        """Transfer H_d(f) of the sampled modal force to the sampled q, (n_f, n_modes, n_modes).
+
+        H_d = C (zI - A)⁻¹ (B0 + z B1), z = e^{i2πfΔt_w}, with (A, B0, B1) of
+        :meth:`discrete_map` and C the selection of q. Evaluated through the eigendecomposition
+        A = V Λ V⁻¹ (one factorisation for all frequencies), verified against direct solves at a
+        few frequencies; a direct solve at every frequency is used if that check fails.
+
+        Parameters
+        ----------
+        f : array_like
+            [Hz] frequencies, shape (n_f,).
+        """
+        f = np.atleast_1d(np.asarray(f, dtype=float))
+        a, b0, b1 = self.discrete_map()
+        n = self.modal.n_modes
+        z = np.exp(2j * np.pi * f * self.dt_wind)
+        lam, v = np.linalg.eig(a)
+        vi_b0 = np.linalg.solve(v, b0)
+        vi_b1 = np.linalg.solve(v, b1)
+        cv = v[:n]
+        out = np.empty((f.size, n, n), dtype=complex)
+        for s0 in range(0, f.size, 512):
+            zz = z[s0 : s0 + 512]
+            left = cv[None] / (zz[:, None, None] - lam[None, None, :])  # (blk, n, n_s)
+            right = vi_b0[None] + zz[:, None, None] * vi_b1[None]  # (blk, n_s, n)
+            out[s0 : s0 + 512] = left @ right
+        probe = np.unique(np.linspace(0, f.size - 1, min(f.size, 5)).astype(int))
+        eye = np.eye(a.shape[0])
+        direct = np.stack([np.linalg.solve(zi * eye - a, b0 + zi * b1)[:n] for zi in z[probe]])
+        err = np.abs(direct - out[probe]).max() / max(np.abs(direct).max(), 1e-300)
+        if not err < 1e-8:
+            # ill-conditioned eigenvectors: fall back to one direct solve per frequency
+            for i, zi in enumerate(z):
+                out[i] = np.linalg.solve(zi * eye - a, b0 + zi * b1)[:n]
+        return out
+
+    def _pole_radius(self) -> float:
+        """Largest pole radius of the sampled response: the scheme's map and the AR models."""
+        a, _, _ = self.discrete_map()
+        r = float(np.abs(np.linalg.eigvals(a)).max())
+        for gen in self.wind.generators.values():
+            r = max(r, float(getattr(gen, "spectral_radius", 0.0)))
+        return r
+
+    def modal_load_spectrum(self, f) -> np.ndarray:
+        """One-sided spectrum of the sampled modal buffeting force, (n_f, n_modes, n_modes).
+
+        S_f(f) = Σ_c G_c S_c(f) G_cᵀ over c = u, w, with the wind generators' own spectra on
+        [0, f_N]. For an AR model S_c = 2Δt A⁻¹ L_N L_Nᵀ A^{-H}, A(f) = I - Σ_k Ψ_k e^{-i2πfkΔt},
+        evaluated here as 2Δt Z Zᴴ with Z = G_c A⁻¹ L_N (one solve with n_modes right-hand sides
+        per frequency instead of forming the n_pts × n_pts S_c). Other generators need a
+        ``spectrum(f)`` method.
+
+        Parameters
+        ----------
+        f : array_like
+            [Hz] frequencies in [0, f_N], shape (n_f,).
+        """
+        f = np.atleast_1d(np.asarray(f, dtype=float))
+        f_n = 0.5 / self.dt_wind
+        if np.any(f < 0) or np.any(f > f_n * (1 + 1e-12)):
+            raise ConfigurationError(expected_given("f [Hz]", f"values in [0, f_N = {f_n}]", f))
+        n, n_pts = self.modal.n_modes, self.modal.n_pts
+        out = np.zeros((f.size, n, n), dtype=complex)
+        for comp, g in (("u", self._g_u_np), ("w", self._g_w_np)):
+            gen = self.wind.generators[comp]
+            if hasattr(gen, "psi") and hasattr(gen, "L_N"):
+                p = gen.order
+                psi = torch.as_tensor(np.array(gen.psi).reshape(p, n_pts * n_pts))
+                psi = psi.to(torch.complex128)
+                l_n = torch.as_tensor(np.array(gen.L_N)).to(torch.complex128)
+                g_t = torch.as_tensor(g.T.copy()).to(torch.complex128)  # (n_pts, n)
+                k = np.arange(1, p + 1)
+                blk = max(1, (1 << 24) // (16 * n_pts * n_pts))
+                for s0 in range(0, f.size, blk):
+                    fb = f[s0 : s0 + blk]
+                    zk = torch.as_tensor(np.exp(-2j * np.pi * np.outer(fb, k) * gen.dt))
+                    a = -(zk @ psi).reshape(fb.size, n_pts, n_pts)
+                    a.diagonal(dim1=1, dim2=2).add_(1.0)
+                    # Y = G A⁻¹  <=>  Aᵀ Yᵀ = Gᵀ
+                    yt = torch.linalg.solve(a.transpose(1, 2), g_t.expand(fb.size, n_pts, n))
+                    zt = l_n.T @ yt  # (Y L)ᵀ = Lᵀ Yᵀ, (blk, n_pts, n)
+                    s_b = 2.0 * gen.dt * (zt.transpose(1, 2) @ zt.conj())
+                    out[s0 : s0 + blk] += s_b.numpy()
+            elif hasattr(gen, "spectrum"):
+                s_c = np.asarray(gen.spectrum(f))
+                out += g @ s_c @ g.T
+            else:
+                raise ConfigurationError(
+                    expected_given(
+                        f"wind generator {comp!r}",
+                        "an ARModel or a generator with spectrum(f)",
+                        gen,
+                    )
+                )
+        return 0.5 * (out + np.conj(np.swapaxes(out, 1, 2)))
+
+    def _load_grid(self, n_f: int) -> tuple[np.ndarray, np.ndarray]:
+        """Uniform grid f_k = k f_N / n_f, k = 0..n_f, and S_f on it (cached per n_f)."""
+        f = np.linspace(0.0, 0.5 / self.dt_wind, n_f + 1)
+        if n_f not in self._load_cache:
+            self._load_cache[n_f] = self.modal_load_spectrum(f)
+        return f, self._load_cache[n_f]
+
+    def default_n_f(self, tol: float = 1e-12) -> int:
+        """Grid size on [0, f_N] for the discrete frequency-domain solution to aliasing ``tol``.
+
+        On M = 2 n_f points per period the trapezoidal sum of the periodic S_q equals
+        Σ_j R_q(jM), so the relative error is about r^M for the largest pole radius r
+        (:meth:`_pole_radius`): n_f = ln(tol) / (2 ln r), rounded up to a power of two
+        (at least 1024).
+        """
+        r = self._pole_radius()
+        if not r < 1:
+            raise AeroelasticInstabilityError(
+                f"the discrete scheme is unstable at U = {self.U:g} m/s (pole radius {r:.6g}); "
+                "no stationary response",
+                U=self.U,
+                critical_speed=self.critical_speed,
+            )
+        need = math.log(tol) / (2.0 * math.log(r))
+        return max(1024, 1 << math.ceil(math.log2(max(need, 1.0))))
+
+    def frequency_domain(
+        self, kind: str = "discrete", *, n_f: int | None = None, rtol: float = 1e-5
+    ):
+        """Frequency-domain solution of this simulation's linear(ised) model.
+
+        Parameters
+        ----------
+        kind : {"discrete", "continuous"}
+            ``"discrete"``: the exact stationary response of the time-stepping scheme (what the
+            time-domain statistics estimate); ``"continuous"``: the continuous-time solution with
+            the same load spectrum on [0, f_N] (module docstring).
+        n_f : int, optional
+            Intervals of the uniform grid on [0, f_N] (default :meth:`default_n_f`). For
+            ``"continuous"`` the load spectrum is tabulated on this grid and interpolated
+            linearly between nodes.
+        rtol : float, optional
+            Quadrature tolerance of the continuous solution.
+
+        Returns
+        -------
+        BuffetingResponse
+            For ``"discrete"``: ``f`` the grid, ``weights`` the trapezoidal weights,
+            ``error_estimate`` the normalised difference to the rule on every other node (an
+            upper bound of the error of that coarser rule), no background split (NaN).
+        """
+        from ..analysis.flutter import aeroelastic_modes
+        from ..analysis.frequency_domain import (
+            BuffetingResponse,
+            TabulatedModalLoad,
+            buffeting_response,
+        )
+
+        if kind not in ("discrete", "continuous"):
+            raise UnknownNameError("frequency-domain kind", kind, ("discrete", "continuous"))
+        n_f = self.default_n_f() if n_f is None else positive_int("n_f", n_f)
+        if n_f % 2:
+            raise ConfigurationError(expected_given("n_f", "an even number of intervals", n_f))
+        op = self._linear_operator
+        f, s_f = self._load_grid(n_f)
+        if kind == "continuous":
+            return buffeting_response(
+                self.modal,
+                TabulatedModalLoad(f, s_f),
+                self_excited=op,
+                band=(0.0, float(f[-1])),
+                rtol=rtol,
+            )
+        h = self.discrete_transfer(f)
+        s_q = h @ s_f @ np.conj(np.swapaxes(h, 1, 2))
+        s_q = 0.5 * (s_q + np.conj(np.swapaxes(s_q, 1, 2)))
+        w = np.full(f.size, f[1] - f[0])
+        w[[0, -1]] *= 0.5
+        cov = np.einsum("f,fmn->mn", w, s_q.real)
+        w2 = np.zeros(f.size)
+        w2[::2] = 2 * (f[1] - f[0])
+        w2[[0, -1]] *= 0.5
+        cov2 = np.einsum("f,fmn->mn", w2, s_q.real)
+        d = np.sqrt(np.abs(np.outer(np.diag(cov), np.diag(cov))))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            err = float(np.nanmax(np.where(d > 0, np.abs(cov - cov2) / d, 0.0)))
+        return BuffetingResponse(
+            f=f,
+            weights=w,
+            modal_psd=s_q,
+            load_psd=np.real(np.diagonal(s_f, axis1=1, axis2=2)).copy(),
+            covariance=0.5 * (cov + cov.T),
+            background_covariance=np.full_like(cov, np.nan),
+            error_estimate=err,
+            error_estimates={"total": err},
+            converged=True,
+            band=(0.0, float(f[-1])),
+            modes=aeroelastic_modes(self.modal, op),
+            structure=self.modal,
+            U=self.U,
+            n_panels=n_f,
+            n_evaluations=f.size,
+        )
 
     # ------------------------------------------------------------------ run
     def run(
@@ -807,7 +1144,7 @@ class BuffetingSimulation:
             mean_square=msq,
             max_abs=mxa,
             static=self.static,
-            total=self.nonlinear,
+            total=self.total,
             stations=dict(self.stations),
             histories=hist,
             psd_f=psd_f,
@@ -821,7 +1158,7 @@ class BuffetingSimulation:
 
     def _run_batch(self, b, n_t, *, seed, first, chunk_steps, n_hist, welch, accelerations, bar):
         n_pts, n_modes = self.modal.n_pts, self.modal.n_modes
-        st_idx = list(self.stations.values())
+        n_st = len(self.stations)
         total_steps = self.burn_in + n_t
         # One extra wind sample: sample 0 is the initial force, the integrator advances from it.
         stream = self.wind.stream(
@@ -832,40 +1169,53 @@ class BuffetingSimulation:
             dtype=self.dtype,
             first_realisation=first,
         )
-        stats = RunningMoments()
-        acc_stats = RunningMoments() if accelerations else None
-        hist = torch.empty((n_t, n_hist, len(st_idx), 3), dtype=torch.float64) if n_hist else None
-        tracker = welch.tracker(b, len(st_idx) * 3) if welch is not None else None
+        moments = _ModalMoments(b, n_modes)
+        acc_moments = _ModalMoments(b, n_modes) if accelerations else None
+        peak = torch.zeros((b, 3 * n_pts), dtype=self.dtype)
+        # DOF responses for max|·| are formed this many steps at a time (bounded memory).
+        peak_block = max(1, _PEAK_BLOCK_ELEMENTS // (b * 3 * n_pts))
+        hist = torch.empty((n_t, n_hist, n_st, 3), dtype=torch.float64) if n_hist else None
+        tracker = welch.tracker(b, n_st * 3) if welch is not None else None
+        need_stations = hist is not None or tracker is not None
         state: NewmarkState | None = None
         last_force = last_wind = None
         step = 0  # wind steps simulated (excluding the initial sample)
         for u, w in stream:
-            uw = torch.cat([u, w], dim=-1)  # (n, b, 2 n_pts)
-            forces = torch.matmul(uw, self._g) if not self.nonlinear else None
+            if self.nonlinear:
+                uw = torch.cat([u, w], dim=-1)  # (n, b, 2 n_pts), read by the load per step
+                forces = None
+            else:
+                uw = None
+                # f = u G_uᵀ + w G_wᵀ as two GEMMs over all (step, realisation) rows
+                forces = torch.matmul(u, self._g_u)
+                forces.view(-1, n_modes).addmm_(w.reshape(-1, n_pts), self._g_w)
             if state is None:
                 if self.nonlinear:
-                    q0 = torch.as_tensor(self.static.q, dtype=self.dtype).expand(b, n_modes)
+                    q_start = self.static.q if self.total else np.zeros(n_modes)
+                    q0 = torch.as_tensor(q_start, dtype=self.dtype).expand(b, n_modes)
                     self._chunk_first_step = 0
                     self._wind_chunk = uw[:1]
                     f0 = torch.zeros((b, n_modes), dtype=self.dtype)
                     state = self.integrator.initial_state(b, q0=q0.clone(), force0=f0)
+                    last_wind = uw[0]
+                    uw = uw[1:]
                 else:
                     state = self.integrator.initial_state(b, force0=forces[0])
-                last_force = None if self.nonlinear else forces[0]
-                last_wind = uw[0]
-                uw = uw[1:]
-                forces = None if forces is None else forces[1:]
-                if uw.shape[0] == 0:
+                    last_force = forces[0]
+                    forces = forces[1:]
+                n = u.shape[0] - 1
+                if n == 0:
                     continue
-            n = uw.shape[0]
+            else:
+                n = u.shape[0]
             if self.nonlinear:
                 self._wind_chunk = self._fine(uw, last_wind)
                 self._chunk_first_step = state.step + 1
                 fine_forces = torch.zeros((n * self.substeps, b, n_modes), dtype=self.dtype)
+                last_wind = uw[-1]
             else:
                 fine_forces = self._fine(forces, last_force)
                 last_force = forces[-1]
-            last_wind = uw[-1]
             try:
                 state, traj = self.integrator.run(fine_forces, state, accelerations=accelerations)
             except AeroelasticInstabilityError as exc:
@@ -877,33 +1227,72 @@ class BuffetingSimulation:
                     time=exc.time,
                     critical_speed=self.critical_speed,
                 ) from exc
-            q = traj.q[self.substeps - 1 :: self.substeps]  # at the wind samples, (n, b, n_modes)
-            # Record only after the burn-in.
+            # Record only after the burn-in, at the wind samples.
             lo = max(0, self.burn_in - step)
             if lo < n:
-                qr = q[lo:]
-                resp = torch.matmul(qr, self._phi).reshape(qr.shape[0], b, n_pts, 3)
-                stats.update(resp)
+                s = self.substeps
+                qr = traj.q[s - 1 + s * lo :: s]  # (n_rec, b, n_modes)
+                moments.update(qr)
+                for t0 in range(0, qr.shape[0], peak_block):
+                    resp = torch.matmul(qr[t0 : t0 + peak_block], self._phi)
+                    lo_v, hi_v = torch.aminmax(resp, dim=0)
+                    torch.maximum(peak, torch.maximum(hi_v, lo_v.neg_()), out=peak)
                 if accelerations:
-                    a = traj.q_ddot[self.substeps - 1 :: self.substeps][lo:]
-                    acc_stats.update(torch.matmul(a, self._phi).reshape(a.shape[0], b, n_pts, 3))
-                st = torch.einsum("tbm,msc->tbsc", qr, self._phi_st)
-                rec0 = step + lo - self.burn_in
-                if hist is not None:
-                    hist[rec0 : rec0 + st.shape[0]] = st[:, :n_hist].double()
-                if tracker is not None:
-                    tracker.update(st.reshape(st.shape[0], b, -1))
+                    acc_moments.update(traj.q_ddot[s - 1 + s * lo :: s])
+                if need_stations:
+                    st = torch.matmul(qr, self._phi_st)  # (n_rec, b, n_st·3)
+                    rec0 = step + lo - self.burn_in
+                    if hist is not None:
+                        hist[rec0 : rec0 + st.shape[0]] = st[:, :n_hist].reshape(
+                            st.shape[0], n_hist, n_st, 3
+                        )
+                    if tracker is not None:
+                        tracker.update(st)
             step += n
             if bar is not None:
                 bar.update(n * b)
         if tracker is not None:
             welch.add(tracker)
         out = {
-            "mean": stats.mean.reshape(b, n_pts, 3).numpy(),
-            "msq": (stats.rms.reshape(b, n_pts, 3) ** 2).numpy(),
-            "max": stats.max_abs.reshape(b, n_pts, 3).numpy(),
+            "mean": moments.mean(self._phi64).reshape(b, n_pts, 3).numpy(),
+            "msq": moments.mean_square(self._phi64).reshape(b, n_pts, 3).numpy(),
+            "max": peak.double().reshape(b, n_pts, 3).numpy(),
             "hist": None if hist is None else hist.numpy(),
         }
         if accelerations:
-            out["acc_msq"] = (acc_stats.rms.reshape(b, n_pts, 3) ** 2).numpy()
+            out["acc_msq"] = acc_moments.mean_square(self._phi64).reshape(b, n_pts, 3).numpy()
         return out
+
+
+# Elements of one block of DOF responses formed for the max |·| statistic (8 MB in float64).
+_PEAK_BLOCK_ELEMENTS = 1 << 20
+
+
+class _ModalMoments:
+    """Per-realisation time sums Σ q and Σ q qᵀ of modal coordinates (float64 accumulators).
+
+    Any linear response r = φᵀ q then has the time mean φᵀ Σq / n and the mean square
+    φᵀ (Σ q qᵀ) φ / n, identical in exact arithmetic to accumulating r and r² directly.
+    """
+
+    def __init__(self, batch: int, n_modes: int):
+        self.count = 0
+        self.s1 = torch.zeros((batch, n_modes), dtype=torch.float64)
+        self.s2 = torch.zeros((batch, n_modes, n_modes), dtype=torch.float64)
+
+    def update(self, q: torch.Tensor) -> None:
+        """Add the steps of q, shape (n_t, batch, n_modes)."""
+        if q.shape[0] == 0:
+            return
+        qb = q.to(torch.float64).transpose(0, 1)  # (batch, n_t, n_modes)
+        self.s1 += qb.sum(1)
+        self.s2.baddbmm_(qb.transpose(1, 2), qb)
+        self.count += q.shape[0]
+
+    def mean(self, phi: torch.Tensor) -> torch.Tensor:
+        """Time means of the responses φ (n_modes, n_dof), shape (batch, n_dof)."""
+        return (self.s1 / self.count) @ phi
+
+    def mean_square(self, phi: torch.Tensor) -> torch.Tensor:
+        """Mean squares of the responses φ (n_modes, n_dof), shape (batch, n_dof)."""
+        return ((self.s2 / self.count) @ phi * phi).sum(1)

@@ -1,0 +1,76 @@
+"""Qingzhou models for the coupled-simulation validation tests (built once per session)."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import numpy as np
+
+from torchbuffet.aero.flutter_derivatives import qingzhou_flutter_derivatives
+from torchbuffet.aero.rational import fit_rational
+from torchbuffet.structure.bridges.qingzhou import qingzhou_modal_model
+from torchbuffet.structure.modal import ModalModel
+from torchbuffet.wind import WindField, WindSimulator
+
+#: Mid-span and quarter-span load points of the full model (thesis points 44 and 33).
+MID, QUARTER = 43, 32
+
+
+@functools.cache
+def full_model(n_modes: int = 30) -> ModalModel:
+    """The Qingzhou modes at the 87 load points with the thesis's Rayleigh damping (ERRATA 6)."""
+    return qingzhou_modal_model(case=1, n_modes=n_modes, rayleigh="thesis")
+
+
+def subsample(full: ModalModel, step: int = 3) -> ModalModel:
+    """Every ``step``-th load point of ``full`` (plus mid- and quarter-span and the last point).
+
+    A bridge model in its own right (tributary lengths from the kept x): fewer wind points make
+    the AR streams and the load spectra cheap, while the modes and the damping are kept.
+    """
+    idx = sorted(set(range(0, full.n_pts, step)) | {MID, QUARTER, full.n_pts - 1})
+    return ModalModel(
+        frequencies=full.frequencies,
+        damping_ratios=full.damping_ratios,
+        shapes=full.shapes[idx],
+        coordinates=full.coordinates[idx],
+        longitudinal=None if full.longitudinal is None else full.longitudinal[idx],
+        rotations=None if full.rotations is None else full.rotations[idx],
+        mode_types=full.mode_types,
+        name=f"{full.name} (every {step}th point)",
+        metadata=dict(full.metadata),
+    )
+
+
+@functools.cache
+def small_model(n_modes: int = 10, step: int = 3) -> ModalModel:
+    """:func:`subsample` of the full model: 32 points; the first torsional mode is the 10th."""
+    return subsample(full_model(n_modes), step)
+
+
+@functools.cache
+def rfa():
+    """The rational approximation fitted to the 0° flutter derivatives (Appendix 2)."""
+    return fit_rational(qingzhou_flutter_derivatives(0.0))
+
+
+@functools.cache
+def wind(modal: ModalModel, U: float, order=3) -> WindSimulator:
+    """AR generators of the Qingzhou field at the model's points, Δt = 0.1 s."""
+    field = WindField.qingzhou(U).with_points(modal.coordinates)
+    return WindSimulator.from_field(field, 0.1, order=order)
+
+
+def scaled(sim: WindSimulator, factor: float) -> WindSimulator:
+    """The same AR generators with the turbulence scaled by ``factor`` (same noise, u → εu)."""
+    gens = {
+        c: dataclasses.replace(
+            g,
+            R_N=np.asarray(g.R_N) * factor**2,
+            L_N=np.asarray(g.L_N) * factor,
+            covariances=np.asarray(g.covariances) * factor**2,
+        )
+        for c, g in sim.generators.items()
+    }
+    return WindSimulator(generators=gens, mean_speed=sim.mean_speed, dt=sim.dt)
