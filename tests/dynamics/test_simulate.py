@@ -131,3 +131,18 @@ def test_running_the_engine_leaves_torch_global_state_alone():
     sim.run(1, 64, psd_segment=0)
     assert torch.get_default_dtype() == torch.float32
     assert torch.equal(torch.random.get_rng_state(), state)
+
+
+def test_running_the_engine_respects_the_callers_thread_count():
+    # The engine runs on torch's intra-op pool as configured and never changes it.
+    modal = _deck()
+    sim = BuffetingSimulation(modal, SectionAero.qingzhou(), _wind(modal), 30.0, burn_in=10)
+    before = torch.get_num_threads()
+    try:
+        for threads in (1, 2):
+            torch.set_num_threads(threads)
+            res = sim.run(2, 64, batch=2, psd_segment=0)
+            assert torch.get_num_threads() == threads
+            assert res.info["torch_threads"] == threads
+    finally:
+        torch.set_num_threads(before)

@@ -202,11 +202,22 @@ def test_given_fixed_point_scheme_when_converged_then_same_simulation_as_monolit
 
 # ---------------------------------------------------------------------------------- Fig. 6.34
 def _paired_variance_ratio(a: BuffetingResult, b: BuffetingResult, point: int, comp: int):
-    """σ_a²/σ_b² and its SE for records driven by the same wind (paired by realisation)."""
-    ma, mb = a.mean_square[:, point, comp], b.mean_square[:, point, comp]
-    ratio = ma.mean() / mb.mean()
-    # delta method for a ratio of paired means: influence (ma - ratio·mb)/mean(mb)
-    se = np.std(ma - ratio * mb, ddof=1) / mb.mean() / np.sqrt(ma.size)
+    """σ_a²/σ_b² and its SE for records driven by the same wind (paired by realisation).
+
+    σ̂² = mean_r(ms_r) - μ̂² has the per-realisation influence ψ_r = ms_r - 2 μ̂ m_r; the ratio
+    v = σ̂_a²/σ̂_b² has the influence (ψ_a,r - v ψ_b,r)/σ̂_b² (delta method), and the pairs are
+    independent across realisations.
+    """
+
+    def parts(res):
+        m, ms = res.mean[:, point, comp], res.mean_square[:, point, comp]
+        mu = m.mean()
+        return ms.mean() - mu**2, ms - 2 * mu * m
+
+    va, ia = parts(a)
+    vb, ib = parts(b)
+    ratio = va / vb
+    se = np.std(ia - ratio * ib, ddof=1) / vb / np.sqrt(ia.size)
     return ratio, se
 
 

@@ -919,8 +919,12 @@ class BuffetingSimulation:
                 )
         return 0.5 * (out + np.conj(np.swapaxes(out, 1, 2)))
 
-    def _load_grid(self, n_f: int) -> tuple[np.ndarray, np.ndarray]:
-        """Uniform grid f_k = k f_N / n_f, k = 0..n_f, and S_f on it (cached per n_f)."""
+    def load_spectrum_grid(self, n_f: int) -> tuple[np.ndarray, np.ndarray]:
+        """Uniform grid f_k = k f_N / n_f [Hz], k = 0..n_f, and :meth:`modal_load_spectrum` on it.
+
+        Returns f (n_f + 1,) and S_f (n_f + 1, n_modes, n_modes); cached per n_f.
+        """
+        n_f = positive_int("n_f", n_f)
         f = np.linspace(0.0, 0.5 / self.dt_wind, n_f + 1)
         if n_f not in self._load_cache:
             self._load_cache[n_f] = self.modal_load_spectrum(f)
@@ -946,7 +950,12 @@ class BuffetingSimulation:
         return max(1024, 1 << math.ceil(math.log2(max(need, 1.0))))
 
     def frequency_domain(
-        self, kind: str = "discrete", *, n_f: int | None = None, rtol: float = 1e-5
+        self,
+        kind: str = "discrete",
+        *,
+        n_f: int | None = None,
+        rtol: float = 1e-5,
+        load_spectrum: np.ndarray | None = None,
     ):
         """Frequency-domain solution of this simulation's linear(ised) model.
 
@@ -962,6 +971,10 @@ class BuffetingSimulation:
             linearly between nodes.
         rtol : float, optional
             Quadrature tolerance of the continuous solution.
+        load_spectrum : numpy.ndarray, optional
+            :meth:`modal_load_spectrum` on the grid f_k = k f_N / n_f, shape
+            (n_f + 1, n_modes, n_modes), when already computed (it depends on the modes, the
+            section, the wind and U, not on the self-excited model): saves its evaluation.
 
         Returns
         -------
@@ -983,7 +996,16 @@ class BuffetingSimulation:
         if n_f % 2:
             raise ConfigurationError(expected_given("n_f", "an even number of intervals", n_f))
         op = self._linear_operator
-        f, s_f = self._load_grid(n_f)
+        if load_spectrum is None:
+            f, s_f = self.load_spectrum_grid(n_f)
+        else:
+            f = np.linspace(0.0, 0.5 / self.dt_wind, n_f + 1)
+            s_f = np.asarray(load_spectrum)
+            n = self.modal.n_modes
+            if s_f.shape != (n_f + 1, n, n):
+                raise ShapeError(
+                    expected_given("load_spectrum", f"shape ({n_f + 1}, {n}, {n})", s_f)
+                )
         if kind == "continuous":
             return buffeting_response(
                 self.modal,
@@ -1032,9 +1054,9 @@ class BuffetingSimulation:
         batch: int = 64,
         seed: int = 0,
         first_realisation: int = 0,
-        chunk_steps: int = 256,
+        chunk_steps: int = 128,
         n_histories: int = 2,
-        psd_segment: int = 1024,
+        psd_segment: int | None = None,
         accelerations: bool = False,
         progress: bool = False,
     ) -> BuffetingResult:
@@ -1053,11 +1075,14 @@ class BuffetingSimulation:
         first_realisation : int, optional
             Global index of the first realisation (to split a sweep over processes).
         chunk_steps : int, optional
-            Wind steps per streamed chunk (memory ∝ chunk_steps · batch · n_pts).
+            Wind steps per streamed chunk. The stream's buffers are ≈ 8 (p + 4 chunk_steps)
+            · batch · n_pts bytes per component in float64 (≈ 0.6 GB for the Qingzhou case at
+            batch 512 and 128 steps); the per-chunk costs are amortised from ~64 steps on.
         n_histories : int, optional
             Number of realisations whose station histories are kept.
         psd_segment : int, optional
-            Welch segment length [steps] of the station PSDs (0: no PSDs).
+            Welch segment length [steps] of the station PSDs (0: no PSDs; default
+            min(1024, n_t): 0.1 Hz resolution at Δt = 0.1 s).
         accelerations : bool, optional
             Also accumulate the mean square of the accelerations.
         progress : bool, optional
@@ -1068,6 +1093,8 @@ class BuffetingSimulation:
         batch = positive_int("batch", batch)
         chunk_steps = positive_int("chunk_steps", chunk_steps)
         n_hist = min(int(nonnegative("n_histories", n_histories)), n_real)
+        if psd_segment is None:
+            psd_segment = min(1024, n_t) if n_t >= 8 else 0
         if psd_segment and not 8 <= psd_segment <= n_t:
             raise ConfigurationError(
                 expected_given("psd_segment [steps]", f"0 or 8..n_t = {n_t}", psd_segment)
@@ -1130,6 +1157,9 @@ class BuffetingSimulation:
                 "dt": self.dt,
             },
             "dtype": str(self.dtype).replace("torch.", ""),
+            "torch_threads": torch.get_num_threads(),
+            "chunk_steps": chunk_steps,
+            "critical_speed_m_s": self.critical_speed,
             "wind": self.wind.summary(),
         }
         return BuffetingResult(

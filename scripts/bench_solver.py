@@ -1,0 +1,460 @@
+"""Benchmark of the coupled solver on the full Qingzhou case (wind -> loads -> Newmark -> statistics).
+
+The case: 87 load points, u and w by AR models of the fidelity-selected orders (p = 47 for u and
+80 for w at 42 m/s, Δt = 0.1 s), 30 modes with the thesis's Rayleigh damping, the ``rational``
+self-excited model (8 lag-state sets), records of 4096 steps after the automatic burn-in
+(3/σ_min, 760 steps here), with the default outputs (statistics at all 87 points, two station
+histories, station PSDs). Everything is measured in one run, so that ratios are comparable
+across machines:
+
+``realisations_per_second``
+    :meth:`BuffetingSimulation.run` at batch 1, 64 and 512, float32 and float64. Batch 512 runs
+    in a fresh process (``--worker``), whose peak resident memory is ``peak_rss_mb``.
+``machine_bound_realisations_per_second``
+    batch / (t_normals + t_AR + t_integration): the time the indispensable work takes at the
+    rates measured here for the same shapes,
+
+    * t_normals: the standard normals of the run ((steps + 1) x 87 x 2 per realisation) at the
+      measured rate of the noise source the engine uses (numpy SFC64, float64, one generator
+      per realisation, on the same worker threads);
+    * t_AR: per step and component, the recursion GEMM (batch x p·87) @ (p·87 x 87) on the
+      engine's strided window buffer, timed in place, plus the L_N GEMM per chunk;
+    * t_integration: the integrator's flop count (``Newmark.flops_per_step``) at the GEMM rate
+      measured for its step shape (60 x 300) @ (300 x batch).
+
+    The parts are summed because the engine does them one after the other (the normals are
+    not overlapped with the GEMMs). ``efficiency`` = measured / bound.
+``reference_loop_realisations_per_second``
+    A straightforward per-realisation numpy implementation of the same computation: the AR
+    recursion with one matrix-vector product per lag (as the thesis's MATLAB code), the modal
+    forces, the classical Newmark step with the exact lag update and the running statistics of
+    all 261 DOFs, timed on a few hundred steps of two realisations and scaled to the steps of
+    a record (its cost per step is constant). ``reference_loop_stacked...`` is the same with the
+    p lags stacked into one matrix-vector product per component (a stronger baseline).
+``profile``
+    At batch 64: the wind stream alone, and the rest of the coupled loop as a fraction.
+
+The machine is shared: the load average at the start and at the end is recorded, and the small
+batches are timed as the best of ``--repeats`` runs.
+
+Usage::
+
+    PYTHONPATH=. python scripts/bench_solver.py --json outputs/bench_solver.json [--quick]
+        [--threads N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import pickle
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from torchbuffet.aero.buffeting import modal_buffeting_matrices
+from torchbuffet.aero.flutter_derivatives import qingzhou_flutter_derivatives
+from torchbuffet.aero.rational import fit_rational
+from torchbuffet.aero.section import SectionAero
+from torchbuffet.aero.self_excited import build_self_excited
+from torchbuffet.dynamics.newmark import Newmark
+from torchbuffet.dynamics.simulate import BuffetingSimulation
+from torchbuffet.structure.bridges.qingzhou import qingzhou_modal_model
+from torchbuffet.wind import WindField, WindSimulator
+from torchbuffet.wind.ar import _Noise
+
+DT, U, N_T, N_MODES, CHUNK = 0.1, 42.0, 4096, 30, 128
+DTYPES = {"float32": torch.float32, "float64": torch.float64}
+
+
+def _best(fn, repeats: int) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def build_case(wind: WindSimulator | None = None, order="fidelity"):
+    """Modal model, section, wind generators and the rational operator of the full case."""
+    modal = qingzhou_modal_model(case=1, n_modes=N_MODES, rayleigh="thesis")
+    section = SectionAero.qingzhou()
+    if wind is None:
+        field = WindField.qingzhou(U).with_points(modal.coordinates)
+        wind = WindSimulator.from_field(field, DT, order=order)
+    rfa = fit_rational(qingzhou_flutter_derivatives(0.0))
+    op = build_self_excited("rational", modal, section, U, rfa=rfa)
+    return modal, section, wind, op
+
+
+def simulation(case, dtype, burn_in="auto") -> BuffetingSimulation:
+    modal, section, wind, op = case
+    return BuffetingSimulation(
+        modal, section, wind, U, self_excited=op, dtype=dtype, burn_in=burn_in
+    )
+
+
+# --------------------------------------------------------------------------- machine bound
+def noise_rate(batch: int, n: int, chunk: int, repeats: int) -> float:
+    """[normals/s] of the engine's noise source (per-realisation SFC64, float64, its pool)."""
+    noise = _Noise(1, (0, 0), 0, batch, n)
+    out = np.empty((batch, chunk, n))
+    try:
+        noise.draw(chunk, out=out)
+        reps = max(1, int(2e7 / (batch * chunk * n)))
+        t = _best(lambda: [noise.draw(chunk, out=out) for _ in range(reps)], repeats)
+    finally:
+        noise.close()
+    return reps * batch * chunk * n / t
+
+
+def ar_step_seconds(batch: int, p: int, n: int, dtype, chunk: int, repeats: int) -> float:
+    """[s] one recursion step of an AR(p) stream in place, as the engine's buffer does it."""
+    buf = torch.randn(batch, p + chunk, n, dtype=dtype) * 0.1
+    w = torch.randn(p * n, n, dtype=dtype) * (0.5 / (p * n))
+    steps = min(chunk, max(16, int(4e8 / (2 * batch * p * n * n))))
+
+    def run():
+        for s in range(steps):
+            buf[:, p + s].addmm_(buf[:, s : s + p].reshape(batch, p * n), w)
+
+    run()
+    return _best(run, repeats) / steps
+
+
+def gemm_seconds(m: int, k: int, n: int, dtype, repeats: int) -> float:
+    """[s] one (m x k) @ (k x n) product into a preallocated output."""
+    a = torch.randn(m, k, dtype=dtype)
+    b = torch.randn(k, n, dtype=dtype)
+    c = torch.empty(m, n, dtype=dtype)
+    reps = max(3, int(1e8 / (2 * m * k * n)))
+
+    def run():
+        for _ in range(reps):
+            torch.mm(a, b, out=c)
+
+    run()
+    return _best(run, repeats) / reps
+
+
+def machine_bound(case, batch: int, steps: int, dtype, repeats: int):
+    """Realisations per second of the indispensable work at the measured rates (docstring)."""
+    modal, _, wind, op = case
+    n = modal.n_pts
+    normals = 2 * batch * (steps + 1) * n
+    t_normals = normals / noise_rate(batch, n, CHUNK, repeats)
+    t_ar = 0.0
+    n_chunks = -(-(steps + 1) // CHUNK)
+    for gen in wind.generators.values():
+        t_ar += (steps + 1 - gen.order) * ar_step_seconds(
+            batch, gen.order, n, dtype, CHUNK, repeats
+        )
+        t_ar += n_chunks * gemm_seconds(batch * CHUNK, n, n, dtype, repeats)
+    nm = Newmark(
+        modal.mass_matrix, modal.damping_matrix, modal.stiffness_matrix, DT, self_excited=op
+    )
+    rows, cols = 2 * modal.n_modes, nm.n_state
+    t_gemm = gemm_seconds(rows, cols, batch, dtype, repeats)
+    gemm_rate = 2 * rows * cols * batch / t_gemm
+    t_int = steps * nm.flops_per_step() * batch / gemm_rate
+    total = t_normals + t_ar + t_int
+    return batch / total, {
+        "t_normals": t_normals,
+        "t_ar_gemm": t_ar,
+        "t_integration": t_int,
+        "integration_gemm_gflops": gemm_rate / 1e9,
+        "ar_flops_per_realisation_step": sum(
+            2 * g.order * n * n + 2 * n * n for g in wind.generators.values()
+        ),
+        "integration_flops_per_realisation_step": nm.flops_per_step(),
+    }
+
+
+# --------------------------------------------------------------------------- reference loop
+def reference_loop(case, n_steps: int, seed: int, *, stacked: bool = False):
+    """One realisation, per step: AR u and w, modal forces, Newmark, statistics (numpy).
+
+    Returns the wall time and (forces, q) for the consistency check against the engine.
+    """
+    modal, section, wind, op = case
+    rng = np.random.Generator(np.random.SFC64(seed))
+    n_pts, n = modal.n_pts, modal.n_modes
+    g_u, g_w = modal_buffeting_matrices(section, modal, U)
+    ars = []
+    for gen in wind.generators.values():
+        psi, L = np.asarray(gen.psi), np.asarray(gen.L_N)
+        # [Ψ_p … Ψ_1]: the chronological window (u_{t-p} … u_{t-1}) times it is Σ Ψ_k u_{t-k}
+        w_stack = np.concatenate([psi[k] for k in range(gen.order - 1, -1, -1)], axis=1)
+        # u_s is kept at rows s % p and s % p + p, so the window is the slice [t % p, t % p + p)
+        ars.append((gen.order, psi, L, w_stack, np.zeros((2 * gen.order, n_pts))))
+    # Newmark (β = ¼, γ = ½) with the exact lag update, matrices pre-factored.
+    beta, gamma, dt = 0.25, 0.5, DT
+    m, c, k = modal.mass_matrix, modal.damping_matrix, modal.stiffness_matrix
+    lam, gains, n_lag = op.lag_rates, op.lag_gains, op.n_lag
+    e = np.exp(-lam * dt)
+    g = -np.expm1(-lam * dt) / (lam * dt)
+    ms, cs = m - op.mass, c - op.damping
+    kl = k - op.stiffness - np.einsum("k,kij->ij", g, gains)
+    si = np.linalg.inv(ms + gamma * dt * cs + beta * dt**2 * kl)
+    hy = np.hstack([e[j] * gains[j] for j in range(n_lag)])
+    hq = -np.einsum("k,kij->ij", g, gains)
+    phi_t = np.asarray(modal.shapes).reshape(3 * n_pts, n)  # r = Φ q, row 3 i + component
+    q, v, y = np.zeros(n), np.zeros(n), np.zeros((n_lag, n))
+    a = np.zeros(n)
+    s1, s2, peak = np.zeros(3 * n_pts), np.zeros(3 * n_pts), np.zeros(3 * n_pts)
+    forces, qs = np.empty((n_steps, n)), np.empty((n_steps, n))
+    t0 = time.perf_counter()
+    for t in range(n_steps):
+        comps = []
+        for p, psi, L, w_stack, ring in ars:
+            x = L @ rng.standard_normal(n_pts)
+            i = t % p
+            if stacked:
+                x += w_stack @ ring[i : i + p].ravel()
+            else:
+                for j in range(p):
+                    x += psi[j] @ ring[(t - 1 - j) % p]
+            ring[i] = x
+            ring[i + p] = x
+            comps.append(x)
+        f = g_u @ comps[0] + g_w @ comps[1]
+        q_t = q + dt * v + dt**2 * (0.5 - beta) * a
+        v_t = v + dt * (1 - gamma) * a
+        rhs = f - cs @ v_t - kl @ q_t + hy @ y.ravel() + hq @ q
+        a_new = si @ rhs
+        q_new = q_t + beta * dt**2 * a_new
+        v = v_t + gamma * dt * a_new
+        y = e[:, None] * y + g[:, None] * (q_new - q)
+        q, a = q_new, a_new
+        r = phi_t @ q
+        s1 += r
+        s2 += r * r
+        np.maximum(peak, np.abs(r), out=peak)
+        forces[t], qs[t] = f, q
+    return time.perf_counter() - t0, forces, qs
+
+
+def check_reference(case, forces: np.ndarray, qs: np.ndarray) -> float:
+    """Max relative difference of the reference's q to the engine's integrator on its forces."""
+    modal, _, _, op = case
+    nm = Newmark(
+        modal.mass_matrix, modal.damping_matrix, modal.stiffness_matrix, DT, self_excited=op
+    )
+    # the reference starts at rest with zero force at t = 0 and forces[0] at step 1
+    _, tr = nm.run(torch.as_tensor(forces[:, None, :]), nm.initial_state(1))
+    return float(np.abs(tr.q[:, 0].numpy() - qs).max() / np.abs(qs).max())
+
+
+# --------------------------------------------------------------------------- worker
+def _worker(spec: dict) -> dict:
+    """Time one large batch in this fresh process and report its peak resident memory."""
+    if spec.get("threads"):
+        torch.set_num_threads(spec["threads"])
+    with open(spec["wind"], "rb") as fh:
+        wind = pickle.load(fh)
+    case = build_case(wind)
+    dtype = DTYPES[spec["dtype"]]
+    sim = simulation(case, dtype, spec["burn_in"])
+    rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    b = spec["batch"]
+    t0 = time.perf_counter()
+    sim.run(b, spec["n_t"], batch=b, seed=1)
+    seconds = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    bound, parts = machine_bound(case, b, sim.burn_in + spec["n_t"], dtype, spec["repeats"])
+    return {
+        "seconds": seconds,
+        "peak_rss_mb": peak,
+        "rss_before_run_mb": rss_before,
+        "bound": bound,
+        "bound_parts": parts,
+    }
+
+
+def _run_worker(spec: dict) -> dict:
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    done = subprocess.run(
+        [sys.executable, str(Path(__file__).resolve()), "--worker", json.dumps(spec)],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+# --------------------------------------------------------------------------- main
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", type=Path, default=Path("outputs/bench_solver.json"))
+    parser.add_argument(
+        "--quick", action="store_true", help="AR(2), 64 steps, no burn-in, small batches"
+    )
+    parser.add_argument("--threads", type=int, default=None, help="torch.set_num_threads")
+    parser.add_argument("--repeats", type=int, default=2, help="best of, for the small batches")
+    parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.worker:
+        print(json.dumps(_worker(json.loads(args.worker))))
+        return {}
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
+    quick = args.quick
+    repeats = 1 if quick else max(1, args.repeats)
+    n_t = 64 if quick else N_T
+    batches = (1, 4, 16) if quick else (1, 64, 512)
+    burn_in = 0 if quick else "auto"
+    big = batches[-1]
+    out: dict = {
+        "machine": {
+            "cpu_count": os.cpu_count(),
+            "torch_threads": torch.get_num_threads(),
+            "torch": torch.__version__,
+            "load_average_start": os.getloadavg(),
+        },
+        "quick": quick,
+        "case": {"U_m_s": U, "dt_s": DT, "n_modes": N_MODES, "self_excited": "rational"},
+    }
+    clock = time.perf_counter()
+    case = build_case(order=2 if quick else "fidelity")
+    modal, _, wind, op = case
+    sim64 = simulation(case, torch.float64, burn_in)
+    steps = sim64.burn_in + n_t
+    out["case"].update(
+        n_pts=modal.n_pts,
+        ar_orders={c: g.order for c, g in wind.generators.items()},
+        n_lag=op.n_lag,
+        n_t=n_t,
+        burn_in=sim64.burn_in,
+        steps_per_realisation=steps,
+        setup_seconds=time.perf_counter() - clock,
+    )
+
+    with tempfile.TemporaryDirectory() as tmp:
+        wind_file = str(Path(tmp) / "wind.pkl")
+        with open(wind_file, "wb") as fh:
+            # fresh copies without the cached stationary-start factors (hundreds of MB for
+            # p = 80): the worker computes them, as any new process does
+            gens = {c: dataclasses.replace(g) for c, g in wind.generators.items()}
+            pickle.dump(dataclasses.replace(wind, generators=gens), fh)
+        rates, bounds, detail, worker_info = {}, {}, {}, {}
+        for name, dtype in DTYPES.items():
+            rates[name], bounds[name], detail[name] = {}, {}, {}
+            sim = simulation(case, dtype, burn_in)
+            for b in batches:
+                if b == big:  # fresh process: peak memory, and the bound measured right after
+                    spec = {
+                        "wind": wind_file,
+                        "dtype": name,
+                        "batch": b,
+                        "n_t": n_t,
+                        "burn_in": burn_in,
+                        "repeats": repeats,
+                        "threads": torch.get_num_threads(),
+                    }
+                    info = _run_worker(spec)
+                    bound, parts = info.pop("bound"), info.pop("bound_parts")
+                    worker_info[name] = info
+                    seconds = info["seconds"]
+                else:
+                    # the bound before and after the timing; the larger (the faster rates) is
+                    # kept, so that load changes make the efficiency conservative
+                    first = machine_bound(case, b, steps, dtype, repeats)
+                    seconds = _best(lambda sim=sim, b=b: sim.run(b, n_t, batch=b, seed=1), repeats)
+                    second = machine_bound(case, b, steps, dtype, repeats)
+                    bound, parts = max(first, second, key=lambda x: x[0])
+                rates[name][str(b)] = b / seconds
+                bounds[name][str(b)] = bound
+                detail[name][str(b)] = {
+                    **parts,
+                    "seconds": seconds,
+                    "efficiency": (b / seconds) / bound,
+                }
+                print(
+                    f"{name} batch {b:4d}: {b / seconds:8.3f} realisations/s, bound "
+                    f"{bound:8.3f} ({(b / seconds) / bound:.0%})",
+                    flush=True,
+                )
+    out["realisations_per_second"] = rates
+    out["machine_bound_realisations_per_second"] = bounds
+    out["machine_bound_detail"] = detail
+    out["efficiency"] = {d: {b: v["efficiency"] for b, v in detail[d].items()} for d in detail}
+    out["peak_rss_mb"] = max(v["peak_rss_mb"] for v in worker_info.values())
+    out["peak_rss_detail"] = {
+        "note": f"fresh process per dtype that builds the case and runs batch {big}",
+        **worker_info,
+    }
+
+    # profile at a middle batch: the wind stream alone vs the whole coupled loop
+    b_prof = batches[1]
+    t_wind = _best(
+        lambda: [None for _ in wind.stream(b_prof, steps + 1, seed=1, chunk_steps=CHUNK)], repeats
+    )
+    t_all = detail["float64"][str(b_prof)]["seconds"]
+    out["profile"] = {
+        "batch": b_prof,
+        "dtype": "float64",
+        "wind_stream_seconds": t_wind,
+        "coupled_seconds": t_all,
+        "coupled_loop_fraction_outside_wind": max(0.0, 1 - t_wind / t_all),
+    }
+
+    # reference per-realisation numpy loop (float64)
+    n_ref = 20 if quick else 300
+    ref, ref_forces = {}, {}
+    for label, stacked in (("per_lag", False), ("stacked", True)):
+        secs = []
+        for seed in (1, 2):
+            t, forces, qs = reference_loop(case, n_ref, seed, stacked=stacked)
+            secs.append(t)
+        ref_forces[label] = forces
+        ref[label] = {
+            "seconds_per_step": min(secs) / n_ref,
+            "realisations_per_second": 1.0 / (min(secs) / n_ref * steps),
+            "max_rel_difference_to_engine_integrator": check_reference(case, forces, qs),
+        }
+    f_lag, f_stk = ref_forces["per_lag"], ref_forces["stacked"]
+    ref["stacked"]["max_rel_difference_of_forces_to_per_lag"] = float(
+        np.abs(f_stk - f_lag).max() / np.abs(f_lag).max()
+    )
+    out["reference_loop_realisations_per_second"] = ref["per_lag"]["realisations_per_second"]
+    out["reference_loop_stacked_realisations_per_second"] = ref["stacked"][
+        "realisations_per_second"
+    ]
+    out["reference_loop_detail"] = {"steps_timed": n_ref, "realisations": 2, **ref}
+    best = max(max(r.values()) for r in rates.values())
+    out["speedup_vs_reference_loop"] = {
+        d: {b: r / ref["per_lag"]["realisations_per_second"] for b, r in rates[d].items()}
+        for d in rates
+    }
+    out["speedup_best_vs_reference_loop"] = best / ref["per_lag"]["realisations_per_second"]
+    out["speedup_best_vs_reference_loop_stacked"] = best / ref["stacked"]["realisations_per_second"]
+    out["targets"] = {
+        "applicable": not quick,  # the quick mode's AR(2) case is overhead-bound by design
+        "efficiency_at_batch_512_ge_0.5": {
+            d: out["efficiency"][d][str(big)] >= 0.5 for d in out["efficiency"]
+        },
+        "speedup_ge_20": out["speedup_best_vs_reference_loop"] >= 20,
+        "peak_rss_lt_2_gib": out["peak_rss_mb"] < 2048,
+    }
+    out["machine"]["load_average_end"] = os.getloadavg()
+    out["wall_seconds"] = time.perf_counter() - clock
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(out, indent=2))
+    print(json.dumps({k: out[k] for k in ("realisations_per_second", "efficiency", "targets")}))
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,78 @@
+"""The validation study and the solver benchmark run in their quick modes and report what they
+promise (the numbers of a quick run are not checked against targets: its case is reduced)."""
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow
+def test_td_vs_fd_quick_mode_writes_the_study_and_the_psd_figure(tmp_path):
+    out = tmp_path / "study.json"
+    main = _load("td_vs_fd_qingzhou").main
+    report = main(["--quick", "--threads", "1", "--json", str(out), "--realisations", "8"])
+    assert json.loads(out.read_text()) == json.loads(json.dumps(report))
+    assert Path(report["figure"]).stat().st_size > 0
+    for model in ("none", "quasi_steady", "rational"):
+        for station in ("mid-span", "quarter-span"):
+            row = report["U42"][model][station]["h"]
+            assert row["td_se"] > 0 and row["fd_discrete"] > 0 and row["fd_continuous"] > 0
+            split = report["discretisation"][model][station]["theta"]
+            # the Newmark part of the discretisation error shrinks with substeps
+            assert abs(split["discrete_substeps2_over_interpolated"] - 1) < abs(
+                split["discrete_over_interpolated"] - 1
+            )
+    assert set(report["fig_6_34"]) == {"24", "28", "32", "36"}
+    assert "rational/quasi_steady" in report["fig_6_34"]["24"]["ratios"]
+    assert report["nonlinear"]["small_turbulence_limit"]["turbulence_scale"] == 1e-3
+
+
+@pytest.mark.slow
+def test_bench_solver_quick_mode_writes_complete_json(tmp_path):
+    out = tmp_path / "bench.json"
+    subprocess.run(
+        [
+            sys.executable,
+            "scripts/bench_solver.py",
+            "--quick",
+            "--threads",
+            "1",
+            "--json",
+            str(out),
+        ],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        check=True,
+        capture_output=True,
+    )
+    report = json.loads(out.read_text())
+    for key in (
+        "realisations_per_second",
+        "machine_bound_realisations_per_second",
+        "peak_rss_mb",
+        "reference_loop_realisations_per_second",
+    ):
+        assert key in report
+    for dtype in ("float32", "float64"):
+        assert set(report["realisations_per_second"][dtype]) == {"1", "4", "16"}
+        for parts in report["machine_bound_detail"][dtype].values():
+            assert parts["t_normals"] > 0 and parts["t_ar_gemm"] > 0 and parts["t_integration"] > 0
+    detail = report["reference_loop_detail"]
+    # the reference loops compute the same thing as the engine (integrator) and as each other
+    assert detail["per_lag"]["max_rel_difference_to_engine_integrator"] < 1e-10
+    assert detail["stacked"]["max_rel_difference_of_forces_to_per_lag"] < 1e-10
+    assert report["peak_rss_mb"] > 0 and report["targets"]["applicable"] is False
