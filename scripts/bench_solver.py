@@ -121,7 +121,9 @@ def ar_step_seconds(batch: int, p: int, n: int, dtype, chunk: int, repeats: int)
     """[s] one recursion step of an AR(p) stream in place, as the engine's buffer does it."""
     buf = torch.randn(batch, p + chunk, n, dtype=dtype) * 0.1
     w = torch.randn(p * n, n, dtype=dtype) * (0.5 / (p * n))
-    steps = min(chunk, max(16, int(4e8 / (2 * batch * p * n * n))))
+    # a whole chunk of steps, as in the stream: the window slides over the full buffer, so the
+    # cache behaviour is the stream's (a few steps would keep the window hot in L2)
+    steps = chunk
 
     def run():
         for s in range(steps):
@@ -255,21 +257,59 @@ def check_reference(case, forces: np.ndarray, qs: np.ndarray) -> float:
 
 
 # --------------------------------------------------------------------------- worker
+def peak_rss_mb() -> float:
+    """[MiB] peak resident memory of this process image.
+
+    VmHWM of /proc/self/status: ``ru_maxrss`` is not usable in a spawned worker, because Linux
+    carries the parent's resident size at the fork over the exec into it.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _reference(case, n_ref: int) -> dict:
+    """Both reference loops on two realisations of ``n_ref`` steps, with their checks."""
+    ref, ref_forces = {}, {}
+    for label, stacked in (("per_lag", False), ("stacked", True)):
+        secs = []
+        for seed in (1, 2):
+            t, forces, qs = reference_loop(case, n_ref, seed, stacked=stacked)
+            secs.append(t)
+        ref_forces[label] = forces
+        ref[label] = {
+            "seconds_per_step": min(secs) / n_ref,
+            "max_rel_difference_to_engine_integrator": check_reference(case, forces, qs),
+        }
+    f_lag, f_stk = ref_forces["per_lag"], ref_forces["stacked"]
+    ref["stacked"]["max_rel_difference_of_forces_to_per_lag"] = float(
+        np.abs(f_stk - f_lag).max() / np.abs(f_lag).max()
+    )
+    return ref
+
+
 def _worker(spec: dict) -> dict:
-    """Time one large batch in this fresh process and report its peak resident memory."""
+    """In a fresh process: time one large batch and report its peak resident memory, or (task
+    "reference") time the reference loops with numpy's BLAS on the same thread budget."""
     if spec.get("threads"):
         torch.set_num_threads(spec["threads"])
     with open(spec["wind"], "rb") as fh:
         wind = pickle.load(fh)
     case = build_case(wind)
+    if spec.get("task") == "reference":
+        return _reference(case, spec["n_ref"])
     dtype = DTYPES[spec["dtype"]]
     sim = simulation(case, dtype, spec["burn_in"])
-    rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rss_before = peak_rss_mb()
     b = spec["batch"]
     t0 = time.perf_counter()
     sim.run(b, spec["n_t"], batch=b, seed=1)
     seconds = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = peak_rss_mb()
     bound, parts = machine_bound(case, b, sim.burn_in + spec["n_t"], dtype, spec["repeats"])
     return {
         "seconds": seconds,
@@ -282,6 +322,8 @@ def _worker(spec: dict) -> dict:
 
 def _run_worker(spec: dict) -> dict:
     env = dict(os.environ)
+    # numpy's OpenBLAS gets the thread budget of torch (it is read when numpy loads)
+    env["OPENBLAS_NUM_THREADS"] = str(spec.get("threads") or torch.get_num_threads())
     root = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     done = subprocess.run(
@@ -386,6 +428,18 @@ def main(argv: list[str] | None = None) -> dict:
                     f"{bound:8.3f} ({(b / seconds) / bound:.0%})",
                     flush=True,
                 )
+        # reference per-realisation numpy loops (float64), in a fresh process
+        n_ref = 20 if quick else 300
+        ref = _run_worker(
+            {
+                "task": "reference",
+                "wind": wind_file,
+                "n_ref": n_ref,
+                "threads": torch.get_num_threads(),
+            }
+        )
+        for r in ref.values():
+            r["realisations_per_second"] = 1.0 / (r["seconds_per_step"] * steps)
     out["realisations_per_second"] = rates
     out["machine_bound_realisations_per_second"] = bounds
     out["machine_bound_detail"] = detail
@@ -411,23 +465,6 @@ def main(argv: list[str] | None = None) -> dict:
     }
 
     # reference per-realisation numpy loop (float64)
-    n_ref = 20 if quick else 300
-    ref, ref_forces = {}, {}
-    for label, stacked in (("per_lag", False), ("stacked", True)):
-        secs = []
-        for seed in (1, 2):
-            t, forces, qs = reference_loop(case, n_ref, seed, stacked=stacked)
-            secs.append(t)
-        ref_forces[label] = forces
-        ref[label] = {
-            "seconds_per_step": min(secs) / n_ref,
-            "realisations_per_second": 1.0 / (min(secs) / n_ref * steps),
-            "max_rel_difference_to_engine_integrator": check_reference(case, forces, qs),
-        }
-    f_lag, f_stk = ref_forces["per_lag"], ref_forces["stacked"]
-    ref["stacked"]["max_rel_difference_of_forces_to_per_lag"] = float(
-        np.abs(f_stk - f_lag).max() / np.abs(f_lag).max()
-    )
     out["reference_loop_realisations_per_second"] = ref["per_lag"]["realisations_per_second"]
     out["reference_loop_stacked_realisations_per_second"] = ref["stacked"][
         "realisations_per_second"

@@ -391,3 +391,45 @@ def test_full_qingzhou_self_excited_forces_reduce_mid_span_vertical_rms(U):
     for name in ("quasi_steady", "rational"):
         ratio, se = _paired_variance_ratio(res[name], res["none"], qz.MID, 1)
         assert ratio + 3 * se < 1.0, (name, U, ratio, se)
+
+
+@pytest.mark.parametrize("substeps", [1, 2])
+def test_given_streamed_run_then_statistics_equal_a_monolithic_replay_of_the_same_wind(substeps):
+    # Independent replay: the whole wind history at once, the modal forces f = G_u u + G_w w,
+    # linear interpolation to the Newmark steps, one integrator call, the burn-in cut, and the
+    # statistics of every DOF computed directly: the streamed, chunked run must give the same
+    # displacement and acceleration statistics to round-off.
+    from torchbuffet.aero.buffeting import modal_buffeting_matrices
+    from torchbuffet.dynamics.newmark import Newmark
+
+    modal = qz.small_model()
+    sec = SectionAero.qingzhou()
+    burn, n_t, b = 30, 200, 3
+    sim = _sim(modal, U_THESIS, "rational", burn_in=burn, substeps=substeps)
+    res = sim.run(b, n_t, batch=2, seed=9, chunk_steps=48, accelerations=True, psd_segment=0)
+
+    u, w = sim.wind.simulate(b, burn + n_t + 1, seed=9)
+    g_u, g_w = modal_buffeting_matrices(sec, modal, U_THESIS)
+    f = (u @ torch.as_tensor(g_u.T) + w @ torch.as_tensor(g_w.T)).double()
+    s = substeps
+    frac = torch.arange(1, s + 1, dtype=torch.float64) / s
+    fine = (f[:-1, None] + frac[None, :, None, None] * (f[1:] - f[:-1])[:, None]).reshape(
+        -1, b, modal.n_modes
+    )
+    m = modal
+    nm = Newmark(
+        m.mass_matrix,
+        m.damping_matrix,
+        m.stiffness_matrix,
+        0.1 / s,
+        self_excited=sim._linear_operator,
+    )
+    _, traj = nm.run(fine, nm.initial_state(b, force0=f[0]), accelerations=True)
+    phi = np.asarray(modal.shapes).reshape(modal.n_pts * 3, modal.n_modes).T
+    for series, ms, mx in (
+        (traj.q, res.mean_square, res.max_abs),
+        (traj.q_ddot, res.acc_mean_square, res.acc_max_abs),
+    ):
+        x = (series[s - 1 :: s][burn:].numpy() @ phi).reshape(n_t, b, modal.n_pts, 3)
+        np.testing.assert_allclose(ms, (x**2).mean(0), rtol=1e-9, atol=1e-14 * (x**2).max())
+        np.testing.assert_allclose(mx, np.abs(x).max(0), rtol=1e-9, atol=1e-14 * np.abs(x).max())

@@ -268,6 +268,8 @@ class BuffetingResult:
         Wall time of the run.
     info : dict
         Settings and diagnostics (AR orders, burn-in rule, stability margin, ...).
+    acc_max_abs : numpy.ndarray or None
+        Per-realisation max |acceleration| [m/s², rad/s²], when recorded.
     """
 
     U: float
@@ -291,6 +293,7 @@ class BuffetingResult:
     first_realisation: int
     wall_seconds: float
     info: dict[str, Any] = field(default_factory=dict)
+    acc_max_abs: np.ndarray | None = None
 
     @property
     def n_realisations(self) -> int:
@@ -413,7 +416,7 @@ class BuffetingResult:
             "max_abs": self.max_abs,
             "static": self.static.displacement,
         }
-        for name in ("histories", "psd_f", "psd", "acc_mean_square"):
+        for name in ("histories", "psd_f", "psd", "acc_mean_square", "acc_max_abs"):
             v = getattr(self, name)
             if v is not None:
                 arrays[name] = v
@@ -565,6 +568,19 @@ class BuffetingSimulation:
         [m/s] as given, or computed from a factory when the system is unstable at U.
     integrator : Newmark
         The batched integrator (at Δt_w / substeps).
+
+    Examples
+    --------
+    >>> modal = qingzhou_modal_model(rayleigh="thesis")
+    >>> section = SectionAero.qingzhou()
+    >>> field = WindField.qingzhou(42.0).with_points(modal.coordinates)
+    >>> wind = WindSimulator.from_field(field, 0.1)  # fidelity-selected AR orders
+    >>> rfa = fit_rational(qingzhou_flutter_derivatives(0.0))
+    >>> op = build_self_excited("rational", modal, section, 42.0, rfa=rfa)
+    >>> sim = BuffetingSimulation(modal, section, wind, 42.0, self_excited=op)
+    >>> res = sim.run(256, 4096, batch=128, seed=0)
+    >>> res.at("mid-span")["h"]  # RMS with its Monte Carlo standard error, static, mean peak
+    >>> sim.frequency_domain("discrete").rms(points=[43])  # what res.std() estimates
     """
 
     def __init__(
@@ -1106,6 +1122,7 @@ class BuffetingSimulation:
         msq = np.empty((n_real, n_pts, 3))
         mxa = np.empty((n_real, n_pts, 3))
         acc_msq = np.empty((n_real, n_pts, 3)) if accelerations else None
+        acc_max = np.empty((n_real, n_pts, 3)) if accelerations else None
         hist = np.empty((n_t, n_hist, n_st, 3)) if n_hist else None
         welch = StreamingWelch(psd_segment, fs=1.0 / self.dt_wind) if psd_segment else None
 
@@ -1136,7 +1153,7 @@ class BuffetingSimulation:
                 sl = slice(r0, r0 + b)
                 mean[sl], msq[sl], mxa[sl] = out["mean"], out["msq"], out["max"]
                 if accelerations:
-                    acc_msq[sl] = out["acc_msq"]
+                    acc_msq[sl], acc_max[sl] = out["acc_msq"], out["acc_max"]
                 if out["hist"] is not None:
                     hist[:, r0 : r0 + out["hist"].shape[1]] = out["hist"]
         finally:
@@ -1180,11 +1197,19 @@ class BuffetingSimulation:
             psd_f=psd_f,
             psd=psd,
             acc_mean_square=acc_msq,
+            acc_max_abs=acc_max,
             seed=int(seed),
             first_realisation=int(first_realisation),
             wall_seconds=time.perf_counter() - t0,
             info=info,
         )
+
+    def _update_peak(self, peak: torch.Tensor, q: torch.Tensor, block: int) -> None:
+        """peak = max(peak, max_t |q_t Φ|) over the steps of q (n, b, n_modes), in time blocks."""
+        for t0 in range(0, q.shape[0], block):
+            resp = torch.matmul(q[t0 : t0 + block], self._phi)
+            lo_v, hi_v = torch.aminmax(resp, dim=0)
+            torch.maximum(peak, torch.maximum(hi_v, lo_v.neg_()), out=peak)
 
     def _run_batch(self, b, n_t, *, seed, first, chunk_steps, n_hist, welch, accelerations, bar):
         n_pts, n_modes = self.modal.n_pts, self.modal.n_modes
@@ -1202,6 +1227,7 @@ class BuffetingSimulation:
         moments = _ModalMoments(b, n_modes)
         acc_moments = _ModalMoments(b, n_modes) if accelerations else None
         peak = torch.zeros((b, 3 * n_pts), dtype=self.dtype)
+        acc_peak = torch.zeros((b, 3 * n_pts), dtype=self.dtype) if accelerations else None
         # DOF responses for max|·| are formed this many steps at a time (bounded memory).
         peak_block = max(1, _PEAK_BLOCK_ELEMENTS // (b * 3 * n_pts))
         hist = torch.empty((n_t, n_hist, n_st, 3), dtype=torch.float64) if n_hist else None
@@ -1263,12 +1289,11 @@ class BuffetingSimulation:
                 s = self.substeps
                 qr = traj.q[s - 1 + s * lo :: s]  # (n_rec, b, n_modes)
                 moments.update(qr)
-                for t0 in range(0, qr.shape[0], peak_block):
-                    resp = torch.matmul(qr[t0 : t0 + peak_block], self._phi)
-                    lo_v, hi_v = torch.aminmax(resp, dim=0)
-                    torch.maximum(peak, torch.maximum(hi_v, lo_v.neg_()), out=peak)
+                self._update_peak(peak, qr, peak_block)
                 if accelerations:
-                    acc_moments.update(traj.q_ddot[s - 1 + s * lo :: s])
+                    ar = traj.q_ddot[s - 1 + s * lo :: s]
+                    acc_moments.update(ar)
+                    self._update_peak(acc_peak, ar, peak_block)
                 if need_stations:
                     st = torch.matmul(qr, self._phi_st)  # (n_rec, b, n_st·3)
                     rec0 = step + lo - self.burn_in
@@ -1291,6 +1316,7 @@ class BuffetingSimulation:
         }
         if accelerations:
             out["acc_msq"] = acc_moments.mean_square(self._phi64).reshape(b, n_pts, 3).numpy()
+            out["acc_max"] = acc_peak.double().reshape(b, n_pts, 3).numpy()
         return out
 
 
