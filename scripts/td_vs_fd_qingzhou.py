@@ -109,8 +109,13 @@ def operator(name: str, modal, U: float, rfa):
     return build_self_excited(name, modal, SectionAero.qingzhou(), U, **opts)
 
 
-def interpolated_reference(sim: BuffetingSimulation, f, s_f, top: float = 40.0):
-    """Continuous RMS for the linearly interpolated sampled force (the substeps → ∞ limit)."""
+def interpolated_reference(sim: BuffetingSimulation, f, s_f, top: float = 10.0):
+    """Continuous RMS for the linearly interpolated sampled force (the substeps → ∞ limit).
+
+    Its spectrum is sinc⁴(fΔt) S_f(f folded into [0, f_N]); the first image band up to 2 f_N is
+    kept (sinc⁴ vanishes at 1/Δt and is below 2e-3 beyond, where |H|² of the structure is
+    negligible as well).
+    """
     f_n = 0.5 / sim.dt_wind
     n_f = f.size - 1
     ff = np.linspace(0.0, top, round(top / f_n) * n_f + 1)
@@ -185,6 +190,9 @@ def psd_figure(path: Path, res, disc, cont, station: str):
         sel = cont.f > 0
         ax.loglog(cont.f[sel], cont.psd(i, k)[sel], "r:", lw=1.0, label="FD, continuous")
         ax.set_xlim(0.01, 5.0)
+        # the discrete scheme's PSD vanishes at f_N (the trapezoidal rule maps f_N to ω = ∞)
+        top = float(cont.psd(i, k)[cont.f > 0].max())
+        ax.set_ylim(top * 1e-10, top * 10)
         ax.legend(fontsize=7)
     fig.suptitle(f"{station}, U = {res.U:g} m/s, {res.model}")
     fig.tight_layout()

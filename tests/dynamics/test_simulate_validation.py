@@ -433,3 +433,25 @@ def test_given_streamed_run_then_statistics_equal_a_monolithic_replay_of_the_sam
         x = (series[s - 1 :: s][burn:].numpy() @ phi).reshape(n_t, b, modal.n_pts, 3)
         np.testing.assert_allclose(ms, (x**2).mean(0), rtol=1e-9, atol=1e-14 * (x**2).max())
         np.testing.assert_allclose(mx, np.abs(x).max(0), rtol=1e-9, atol=1e-14 * np.abs(x).max())
+
+
+@pytest.mark.slow
+def test_given_replicated_ensembles_then_reported_standard_error_matches_their_scatter():
+    # 40 independent ensembles of 32 records: the scatter of the ensemble RMS across them must
+    # match the mean reported SE. The scatter of 40 values is known to ±1/√78 ≈ 11 %, so the
+    # ratio must lie in [0.7, 1.3] (≈ 3 of those standard deviations); and the grand mean over
+    # the 1280 records must match the discrete FD within 3 of its own standard errors.
+    modal = qz.small_model()
+    sim = _sim(modal, U_THESIS, "none")
+    pts = _station_points(sim)
+    fd = sim.frequency_domain("discrete").rms(points=pts)
+    sig, se = [], []
+    for k in range(40):
+        r = sim.run(32, 512, batch=32, seed=1000 + k, psd_segment=0, n_histories=0)
+        sig.append(r.std()[pts])
+        se.append(r.std_error()[pts])
+    sig, se = np.array(sig), np.array(se)
+    ratio = sig.std(0, ddof=1) / se.mean(0)
+    assert np.all((ratio > 0.7) & (ratio < 1.3)), ratio
+    z = (sig.mean(0) - fd) / (sig.std(0, ddof=1) / np.sqrt(len(sig)))
+    assert np.all(np.abs(z) < 3), z

@@ -66,8 +66,13 @@ Frequency-domain references of the same simulation
 * ``kind="continuous"``: the classical frequency-domain solution
   (:func:`~torchbuffet.analysis.frequency_domain.buffeting_response`) of the continuous
   equations with the same load spectrum on [0, f_N] (ERRATA 15). It differs from the discrete
-  one by the time discretisation (the trapezoidal rule elongates periods by
-  ≈ (ωΔt)²/12, about 1 % at 0.55 Hz and Δt = 0.1 s).
+  one by the time discretisation, in two parts: the trapezoidal rule maps ω to
+  (2/Δt) tan(ωΔt/2) (periods elongate by ≈ (ωΔt)²/12, about 1 % at 0.55 Hz and Δt = 0.1 s;
+  O(Δt²), reduced by ``substeps``), and the scheme integrates the sampled force interpolated
+  linearly between wind samples, whose spectrum is sinc⁴(fΔt) S_f rather than S_f
+  (≈ 1 - (πfΔt)²·2/3 at low f; not reduced by substeps, as it is a property of the wind
+  samples). For the Qingzhou case both are below 1 % of the RMS
+  (scripts/td_vs_fd_qingzhou.py).
 
 References
 ----------
