@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from torchbuffet._benchmarking import best_time
 from torchbuffet.aero.self_excited import LinearSelfExcited
 from torchbuffet.dynamics import Newmark
 
@@ -58,14 +59,9 @@ def system(seed: int = 0):
     return m, c, k, op
 
 
-def best_time(fn, repeats: int) -> float:
+def warm_best_time(fn, repeats: int) -> float:
     fn()  # warm-up (allocator, BLAS dispatch)
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    return best_time(fn, repeats)
 
 
 def gemm_time(rows: int, cols: int, batch: int, dtype, n_rep: int) -> float:
@@ -78,13 +74,13 @@ def gemm_time(rows: int, cols: int, batch: int, dtype, n_rep: int) -> float:
         for _ in range(n_rep):
             torch.mm(a, x, out=out)
 
-    return best_time(loop, 3) / n_rep
+    return warm_best_time(loop, 3) / n_rep
 
 
 def peak_gemm_gflops(dtype) -> float:
     a = torch.randn(512, 512, dtype=dtype)
     b = torch.randn(512, 512, dtype=dtype)
-    t = best_time(lambda: torch.mm(a, b), 5)
+    t = warm_best_time(lambda: torch.mm(a, b), 5)
     return 2 * 512**3 / t / 1e9
 
 
@@ -157,7 +153,7 @@ def main(argv=None) -> dict:
             forces = torch.randn(n_steps, batch, N_MODES, dtype=dtype)
             for form, nm in integrators.items():
                 s0 = nm.initial_state(batch)
-                t_run = best_time(lambda nm=nm, s0=s0, f=forces: nm.run(f, s0), repeats)
+                t_run = warm_best_time(lambda nm=nm, s0=s0, f=forces: nm.run(f, s0), repeats)
                 t_step = t_run / n_steps
                 rows = 2 * N_MODES if form == "structured" else nm.n_state
                 t_gemm = gemm_time(rows, nm.n_state, batch, dtype, max(n_steps, 64))
@@ -192,7 +188,9 @@ def main(argv=None) -> dict:
             fp = Newmark(m, c, k, DT, self_excited=op, scheme="fixed_point", dtype=dtype)
             n_fp = 8 if args.quick else 64
             s0 = fp.initial_state(batch)
-            t_fp = best_time(lambda fp=fp, s0=s0, f=forces[:n_fp]: fp.run(f, s0), repeats) / n_fp
+            t_fp = (
+                warm_best_time(lambda fp=fp, s0=s0, f=forces[:n_fp]: fp.run(f, s0), repeats) / n_fp
+            )
             mono = next(
                 r
                 for r in results

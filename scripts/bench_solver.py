@@ -50,7 +50,6 @@ import dataclasses
 import json
 import os
 import pickle
-import resource
 import subprocess
 import sys
 import tempfile
@@ -60,6 +59,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from torchbuffet._benchmarking import best_time, peak_rss_mb
 from torchbuffet.aero.buffeting import modal_buffeting_matrices
 from torchbuffet.aero.flutter_derivatives import qingzhou_flutter_derivatives
 from torchbuffet.aero.rational import fit_rational
@@ -73,15 +73,6 @@ from torchbuffet.wind.ar import _Noise
 
 DT, U, N_T, N_MODES, CHUNK = 0.1, 42.0, 4096, 30, 128
 DTYPES = {"float32": torch.float32, "float64": torch.float64}
-
-
-def _best(fn, repeats: int) -> float:
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def build_case(wind: WindSimulator | None = None, order="fidelity"):
@@ -111,7 +102,7 @@ def noise_rate(batch: int, n: int, chunk: int, repeats: int) -> float:
     try:
         noise.draw(chunk, out=out)
         reps = max(1, int(2e7 / (batch * chunk * n)))
-        t = _best(lambda: [noise.draw(chunk, out=out) for _ in range(reps)], repeats)
+        t = best_time(lambda: [noise.draw(chunk, out=out) for _ in range(reps)], repeats)
     finally:
         noise.close()
     return reps * batch * chunk * n / t
@@ -130,7 +121,7 @@ def ar_step_seconds(batch: int, p: int, n: int, dtype, chunk: int, repeats: int)
             buf[:, p + s].addmm_(buf[:, s : s + p].reshape(batch, p * n), w)
 
     run()
-    return _best(run, repeats) / steps
+    return best_time(run, repeats) / steps
 
 
 def gemm_seconds(m: int, k: int, n: int, dtype, repeats: int) -> float:
@@ -145,7 +136,7 @@ def gemm_seconds(m: int, k: int, n: int, dtype, repeats: int) -> float:
             torch.mm(a, b, out=c)
 
     run()
-    return _best(run, repeats) / reps
+    return best_time(run, repeats) / reps
 
 
 def machine_bound(case, batch: int, steps: int, dtype, repeats: int):
@@ -257,21 +248,6 @@ def check_reference(case, forces: np.ndarray, qs: np.ndarray) -> float:
 
 
 # --------------------------------------------------------------------------- worker
-def peak_rss_mb() -> float:
-    """[MiB] peak resident memory of this process image.
-
-    VmHWM of /proc/self/status: ``ru_maxrss`` is not usable in a spawned worker, because Linux
-    carries the parent's resident size at the fork over the exec into it.
-    """
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-
 def _reference(case, n_ref: int) -> dict:
     """Both reference loops on two realisations of ``n_ref`` steps, with their checks."""
     ref, ref_forces = {}, {}
@@ -413,7 +389,9 @@ def main(argv: list[str] | None = None) -> dict:
                     # the bound before and after the timing; the larger (the faster rates) is
                     # kept, so that load changes make the efficiency conservative
                     first = machine_bound(case, b, steps, dtype, repeats)
-                    seconds = _best(lambda sim=sim, b=b: sim.run(b, n_t, batch=b, seed=1), repeats)
+                    seconds = best_time(
+                        lambda sim=sim, b=b: sim.run(b, n_t, batch=b, seed=1), repeats
+                    )
                     second = machine_bound(case, b, steps, dtype, repeats)
                     bound, parts = max(first, second, key=lambda x: x[0])
                 rates[name][str(b)] = b / seconds
@@ -452,7 +430,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     # profile at a middle batch: the wind stream alone vs the whole coupled loop
     b_prof = batches[1]
-    t_wind = _best(
+    t_wind = best_time(
         lambda: [None for _ in wind.stream(b_prof, steps + 1, seed=1, chunk_steps=CHUNK)], repeats
     )
     t_all = detail["float64"][str(b_prof)]["seconds"]

@@ -37,7 +37,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import time
@@ -46,22 +45,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from torchbuffet._benchmarking import best_time, peak_rss_mb
 from torchbuffet.wind import ARModel, SRMGenerator, WindField, WindSimulator
 
 DT = 0.1
 N_T = 4096
 # FLOPs per timed GEMM-rate loop; --quick lowers it (the quick mode only checks the keys).
 GEMM_FLOPS = 2e8
-
-
-def _best(fn, repeats: int) -> float:
-    """Smallest wall time of ``repeats`` calls (the machine is shared)."""
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def _fit(wind: WindField, comp: str, p: int) -> tuple[ARModel, float]:
@@ -81,7 +71,7 @@ def _consume(sim: WindSimulator, batch: int, n_t: int, dtype, chunk: int) -> flo
 def _randn_rate(shape, dtype, repeats: int) -> float:
     x = torch.empty(shape, dtype=dtype)
     x.normal_()
-    t = _best(lambda: x.normal_(), repeats)
+    t = best_time(lambda: x.normal_(), repeats)
     return x.numel() / t
 
 
@@ -96,7 +86,7 @@ def _gemm_rate(batch: int, k: int, n: int, dtype, repeats: int) -> float:
             C.addmm_(A, W)
 
     run()
-    return reps * 2 * batch * k * n / _best(run, repeats)
+    return reps * 2 * batch * k * n / best_time(run, repeats)
 
 
 def machine_bound(orders: dict, n: int, batch: int, n_t: int, dtype, chunk: int, repeats: int):
@@ -139,7 +129,7 @@ def _worker(orders: dict, batches: list[int], n_t: int, chunk: int) -> dict:
         res[name] = {}
         for b in batches:
             res[name][str(b)] = {k: _consume(s, b, n_t, dtype, chunk) for k, s in sims.items()}
-    res["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    res["peak_rss_mb"] = peak_rss_mb()
     return res
 
 
@@ -278,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         gens = {c: SRMGenerator.from_field(wind, c, DT, n_t, indexing=indexing) for c in "uw"}
         t_build = time.perf_counter() - t0
-        t = _best(lambda gens=gens: [g.simulate(b_srm, n_t, seed=1) for g in gens.values()], 1)
+        t = best_time(lambda gens=gens: [g.simulate(b_srm, n_t, seed=1) for g in gens.values()], 1)
         srm[indexing] = {
             "realisations_per_second": b_srm / t,
             "build_seconds": t_build,
@@ -296,7 +286,7 @@ def main(argv: list[str] | None = None) -> int:
 
     sections["numpy_loop"] = time.perf_counter() - clock - sum(sections.values())
     out["section_seconds"] = sections
-    process_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    process_peak = peak_rss_mb()
     out["peak_rss_mb"] = worker.get("peak_rss_mb", process_peak)
     out["peak_rss_mb_note"] = (
         f"peak of a fresh process that fits u and w and streams batch {big[0]} in float32 and "

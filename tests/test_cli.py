@@ -40,6 +40,7 @@ def test_given_quick_config_when_buffeting_job_runs_then_results_and_figures_are
     for c in ("p", "h", "theta"):
         assert np.isfinite(mid[c]["rms"]) and mid[c]["rms"] > 0
         assert np.isfinite(on_disk["frequency_domain"]["rms"]["mid-span"][c])
+        assert np.isfinite(on_disk["frequency_domain"]["rms_discrete"]["mid-span"][c])
     assert on_disk["ar_orders"] == {"u": 4, "w": 4}
     assert digest["critical_speed"] is None or digest["critical_speed"] > 30
     figs = {p.name for p in (tmp_path / "figures").iterdir()}

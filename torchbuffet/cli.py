@@ -271,16 +271,32 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     phys = fd.physical_psd(idx)[order]  # (n_f, n_st, 3) on the adaptive quadrature nodes
     f = fd.f[order]
     psd = {name: phys[:, k] for k, name in enumerate(result.stations)}
-    return {
-        "rms": {
-            name: dict(zip(("p", "h", "theta"), map(float, rms[k])))
+    seconds = time.perf_counter() - t0
+    # The exact stationary response of the time-stepping scheme itself (Newmark's bilinear warping
+    # and the linear interpolation of the forces between wind samples included): what the Monte
+    # Carlo statistics estimate, so TD / discrete FD - 1 is Monte Carlo error only.
+    t0 = time.perf_counter()
+    rms_d = objs["simulation"].frequency_domain("discrete").rms(points=idx)
+
+    def table(r):
+        return {
+            name: dict(zip(("p", "h", "theta"), map(float, r[k])))
             for k, name in enumerate(result.stations)
-        },
+        }
+
+    return {
+        "rms": table(rms),
+        "rms_discrete": table(rms_d),
         "error_estimate": float(fd.error_estimate),
-        "seconds": time.perf_counter() - t0,
+        "seconds": seconds,
+        "seconds_discrete": time.perf_counter() - t0,
         "f": f,
         "psd": psd,
-        "note": "AR-model spectra S_AR on [0, f_N] as input (ERRATA 15); continuous-time H(ω)",
+        "note": (
+            "input: the AR models' own spectra S_AR on [0, f_N] (ERRATA 15); 'rms': continuous-"
+            "time H(ω) (independent analysis module); 'rms_discrete': the time-stepping scheme's "
+            "exact stationary response"
+        ),
     }
 
 
@@ -315,17 +331,18 @@ def run_buffeting(cfg: DictConfig, out: Path) -> dict[str, Any]:
     fd = None
     if cfg.outputs.frequency_domain:
         fd = _frequency_domain(objs, result)
-        digest["frequency_domain"] = {
-            k: fd[k] for k in ("rms", "error_estimate", "seconds", "note")
-        }
-        ratios = {}
-        for name in result.stations:
-            td = result.at(name)
-            ratios[name] = {
-                c: (td[c]["rms"] / fd["rms"][name][c] if fd["rms"][name][c] > 0 else None)
-                for c in ("p", "h", "theta")
+        keys = ("rms", "rms_discrete", "error_estimate", "seconds", "seconds_discrete", "note")
+        digest["frequency_domain"] = {k: fd[k] for k in keys}
+        for key, ref in (("td_over_fd", "rms"), ("td_over_fd_discrete", "rms_discrete")):
+            digest[key] = {
+                name: {
+                    c: result.at(name)[c]["rms"] / fd[ref][name][c]
+                    if fd[ref][name][c] > 0
+                    else None
+                    for c in ("p", "h", "theta")
+                }
+                for name in result.stations
             }
-        digest["td_over_fd"] = ratios
     digest["config"] = OmegaConf.to_container(cfg, resolve=True)
     digest["modal"] = {
         "frequencies_hz": modal.frequencies.tolist(),
@@ -343,8 +360,12 @@ def run_buffeting(cfg: DictConfig, out: Path) -> dict[str, Any]:
     for name in result.stations:
         st = result.at(name)
         line = ", ".join(
-            f"{c} {v['rms']:.4g} {v['unit']}"
-            + (f" (FD {fd['rms'][name][c]:.4g})" if fd is not None else "")
+            f"{c} {v['rms']:.4g} ± {v['rms_standard_error']:.2g} {v['unit']}"
+            + (
+                f" (FD {fd['rms'][name][c]:.4g}, scheme {fd['rms_discrete'][name][c]:.4g})"
+                if fd is not None
+                else ""
+            )
             for c, v in st.items()
         )
         print(f"U = {result.U:g} m/s, {result.model}, {name}: RMS {line}")

@@ -499,16 +499,32 @@ class BuffetingResult:
         return ax
 
     def plot_envelope(self, component: str, *, ax=None, include_static: bool = True):
-        """Maxima of one component along the span (Figs. 6.23-6.24)."""
+        """Maxima of one component along the span (Figs. 6.23-6.24).
+
+        For the linear models the peaks are those of the fluctuating part, so with
+        ``include_static`` the envelope of the total displacement is drawn as static ± peak
+        (the band between the expected extremes of one record); the non-linear model's peaks are
+        of the total |·| already.
+        """
         import matplotlib.pyplot as plt
 
         k = COMPONENTS.index(component)
         if ax is None:
             _, ax = plt.subplots(figsize=(7, 3))
         env = self.envelope()
-        base = self.static.displacement[:, k] if (include_static and not self.total) else 0.0
-        ax.plot(self.x, base + env["mean_peak"][:, k], label="mean of peaks")
-        ax.plot(self.x, base + env["max"][:, k], "--", label="largest peak")
+        peak, top = env["mean_peak"][:, k], env["max"][:, k]
+        if include_static and not self.total:
+            base = self.static.displacement[:, k]
+            ax.fill_between(
+                self.x, base - peak, base + peak, alpha=0.3, label="static ± mean of peaks"
+            )
+            ax.plot(self.x, base + top, "C1--", lw=0.9, label="static ± largest peak")
+            ax.plot(self.x, base - top, "C1--", lw=0.9)
+            ax.plot(self.x, base, "k-", lw=0.9, label="static")
+        else:
+            what = "|total|" if self.total else "|fluctuation|"
+            ax.plot(self.x, peak, label=f"mean of peaks of {what}")
+            ax.plot(self.x, top, "--", label=f"largest peak of {what}")
         ax.plot(self.x, self.std()[:, k], ":", label="RMS (fluctuation)")
         ax.set_xlabel("x [m]")
         ax.set_ylabel(f"{_LABELS[component]} [{_UNITS[component]}]")

@@ -1,0 +1,41 @@
+"""Small helpers shared by the benchmark scripts (``scripts/bench_*.py``).
+
+Benchmarks report ratios against baselines measured in the same run, because the machines are
+shared and noisy; these helpers time a call by its best of several repeats and read the peak
+memory of the process.
+"""
+
+from __future__ import annotations
+
+import resource
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["best_time", "peak_rss_mb"]
+
+
+def best_time(fn: Callable[[], object], repeats: int) -> float:
+    """[s] smallest wall time of ``repeats`` calls of ``fn`` (the least disturbed one)."""
+    best = float("inf")
+    for _ in range(max(1, int(repeats))):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def peak_rss_mb() -> float:
+    """[MiB] peak resident memory of this process image.
+
+    VmHWM of /proc/self/status: ``ru_maxrss`` is not usable in a spawned worker, because Linux
+    carries the parent's resident size at the fork over the exec into it. Falls back to
+    ``ru_maxrss`` where /proc is not available.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
