@@ -28,32 +28,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 import warnings
 from pathlib import Path
 
+from torchbuffet._benchmarking import pin_blas_threads
 
-def _threads_from_argv(argv: list[str], default: int = 1) -> int:
-    """The --threads value, read before numpy is imported (BLAS reads its thread count once)."""
-    for i, a in enumerate(argv):
-        if a == "--threads" and i + 1 < len(argv):
-            return int(argv[i + 1])
-        if a.startswith("--threads="):
-            return int(a.split("=", 1)[1])
-    return default
-
-
-# On shared, oversubscribed cores a multithreaded OpenBLAS spins and LAPACK calls (eig of the
-# 300 x 300 RFA state matrices) become ~10x slower; one BLAS thread per process is the robust
-# default here. An explicit --threads wins over the environment.
-_THREADS = _threads_from_argv(sys.argv)
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    if any(a.startswith("--threads") for a in sys.argv):
-        os.environ[_var] = str(_THREADS)
-    else:
-        os.environ.setdefault(_var, str(_THREADS))
+pin_blas_threads(sys.argv)
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402

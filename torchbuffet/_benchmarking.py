@@ -39,3 +39,27 @@ def peak_rss_mb() -> float:
     except OSError:
         pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def pin_blas_threads(argv: list[str], default: int = 1) -> int:
+    """Set the BLAS/OpenMP thread count from ``--threads N`` in ``argv`` (else ``default``).
+
+    Must run before numpy is imported (BLAS reads its thread count once). On shared,
+    oversubscribed cores a multithreaded OpenBLAS spins and LAPACK calls (e.g. eig of the
+    300 x 300 RFA state matrices) become ~10x slower; one BLAS thread per process is the robust
+    default there. An explicit ``--threads`` wins over the environment. Returns the count.
+    """
+    import os
+
+    threads, explicit = default, False
+    for i, a in enumerate(argv):
+        if a == "--threads" and i + 1 < len(argv):
+            threads, explicit = int(argv[i + 1]), True
+        elif a.startswith("--threads="):
+            threads, explicit = int(a.split("=", 1)[1]), True
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        if explicit:
+            os.environ[var] = str(threads)
+        else:
+            os.environ.setdefault(var, str(threads))
+    return threads

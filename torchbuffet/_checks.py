@@ -63,3 +63,16 @@ def reject_unknown(what: str, given: dict, allowed: Sequence[str]) -> None:
             f"{what}: unknown option(s) {', '.join(map(repr, unknown))}; "
             f"expected some of {', '.join(map(repr, sorted(allowed)))}"
         )
+
+
+def frozen(value, *, dtype=float) -> np.ndarray | None:
+    """A read-only float copy of ``value`` (``None`` stays ``None``), for frozen dataclasses.
+
+    Frozen dataclasses hold numpy arrays; making them read-only keeps them from being changed in
+    place behind the dataclass's back.
+    """
+    if value is None:
+        return None
+    a = np.array(value, dtype=dtype, copy=True)
+    a.setflags(write=False)
+    return a

@@ -59,6 +59,7 @@ import numpy as np
 import torch
 
 from .._checks import check_shape, finite_array, nonnegative, reject_unknown
+from .._checks import frozen as _frozen
 from .._registry import Registry
 from ..errors import ConfigurationError, ShapeError, UnstableModelError, expected_given
 
@@ -73,12 +74,6 @@ __all__ = [
     "modified_rayleigh_damping",
     "section_to_modal",
 ]
-
-
-def _frozen(a) -> np.ndarray:
-    a = np.array(a, dtype=float, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)

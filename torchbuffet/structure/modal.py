@@ -57,6 +57,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_shape, finite_array
+from .._checks import frozen as _frozen
 from ..errors import ConfigurationError, DataFormatError, ShapeError, expected_given
 
 __all__ = [
@@ -125,14 +126,6 @@ def rayleigh_damping_ratios(frequencies: np.ndarray, alpha: float, beta: float) 
     """
     omega = 2 * np.pi * np.asarray(frequencies, dtype=float)
     return alpha / (2 * omega) + beta * omega / 2
-
-
-def _frozen(a: np.ndarray | None) -> np.ndarray | None:
-    if a is None:
-        return None
-    a = np.array(a, dtype=float, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)

@@ -67,6 +67,7 @@ from scipy import linalg
 from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 
 from .._checks import finite_array, nonnegative, positive, positive_int
+from .._checks import frozen as _frozen
 from ..errors import (
     ConfigurationError,
     ConvergenceError,
@@ -87,12 +88,6 @@ __all__ = [
 
 _DTYPES = (torch.float32, torch.float64)
 _REGULARISATION_STEPS = (1e-12, 1e-10, 1e-8, 1e-6, 1e-4)
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 def component_key(component: str) -> int:

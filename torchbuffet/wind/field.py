@@ -30,6 +30,7 @@ import numpy as np
 import torch
 
 from .._checks import check_shape, finite_array, positive, positive_int
+from .._checks import frozen as _frozen
 from ..errors import ConfigurationError, FitError, expected_given
 from .ar import ARModel, OrderSelection, select_order
 from .coherence import evaluate_coherence, make_coherence
@@ -44,12 +45,6 @@ COMPONENTS = ("u", "v", "w")
 
 #: [m] length of the Qingzhou deck over which the 87 points of Section 6.3 are spread.
 QINGZHOU_DECK_LENGTH = 1186.34
-
-
-def _frozen(a) -> np.ndarray:
-    a = np.array(a, dtype=float, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
