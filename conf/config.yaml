@@ -4,7 +4,8 @@
 #   torchbuffet                                   # Qingzhou, U = 42 m/s, rational self-excited forces
 #   torchbuffet U=24 self_excited=quasi_steady    # another speed and model
 #   torchbuffet -m U=24,28,32,36 self_excited=none,quasi_steady,rational   # sweep (Fig. 6.34)
-#   torchbuffet +experiment=thesis                # the thesis's own presets (ERRATA 5, 6, 7)
+#   torchbuffet +experiment=apdl                  # the APDL script's presets (ERRATA 5, 7)
+#   torchbuffet aero.admittance=sears             # Sears admittance (rational filter) on the buffeting forces
 #   torchbuffet mc=quick                          # a fast smoke run
 defaults:
   - bridge: qingzhou

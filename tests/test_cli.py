@@ -53,6 +53,21 @@ def test_given_quick_config_when_buffeting_job_runs_then_results_and_figures_are
     assert (tmp_path / "results.npz").is_file()
 
 
+def test_given_sears_admittance_when_buffeting_job_runs_then_filter_is_used_and_reported(tmp_path):
+    # The time domain takes the rational Sears filter; the digest reports the filter and its
+    # error, and the FD cross-check both with the same filter and with the exact Sears function.
+    digest = run(_cfg([*SMALL, "U=30", "self_excited=none", "aero.admittance=sears"]), tmp_path)
+    assert digest["info"]["admittance"]["name"] == "sears_filter"
+    err = digest["info"]["admittance"]["error_vs_exact_sears"]["max_rel_error_chi2"]
+    fd = digest["frequency_domain"]
+    for c in ("h", "theta"):
+        ratio = fd["rms"]["mid-span"][c] / fd["rms_exact_sears"]["mid-span"][c]
+        assert abs(ratio - 1) < err / 2, (c, ratio)
+    unity = run(_cfg([*SMALL, "U=30", "self_excited=none"]), tmp_path / "unity")
+    h_s = fd["rms_discrete"]["mid-span"]["h"]
+    assert h_s < 0.8 * unity["frequency_domain"]["rms_discrete"]["mid-span"]["h"]
+
+
 def test_given_wind_experiment_when_run_then_validation_figures_are_written(tmp_path):
     digest = run(
         _cfg(
@@ -81,7 +96,7 @@ def test_given_wind_experiment_when_run_then_validation_figures_are_written(tmp_
     "override, match",
     [
         ("job=bogus", "job"),
-        ("aero.admittance=sears", "admittance"),
+        ("aero.admittance=liepmann", "frequency-domain only"),
         ("dtype=float16", "dtype"),
         ("bridge.damping.kind=viscous", "damping.kind"),
     ],

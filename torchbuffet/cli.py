@@ -194,6 +194,7 @@ def _flutter_speed(cfg, modal, section) -> float | None:
 
 def build(cfg: DictConfig) -> dict[str, Any]:
     """Compose the engine objects of a buffeting job from the configuration."""
+    from .aero.buffeting import time_domain_admittance
     from .dynamics.simulate import BuffetingSimulation
 
     U = float(cfg.U)
@@ -201,14 +202,11 @@ def build(cfg: DictConfig) -> dict[str, Any]:
         raise ConfigurationError(expected_given("U [m/s]", "a value > 0", cfg.U))
     if cfg.dtype not in _DTYPES:
         raise ConfigurationError(expected_given("dtype", "'float64' or 'float32'", cfg.dtype))
-    if cfg.aero.admittance != "unity":
-        raise ConfigurationError(
-            expected_given(
-                "aero.admittance for the time-domain job",
-                "'unity' (other admittances are frequency-domain only)",
-                cfg.aero.admittance,
-            )
-        )
+    adm = cfg.aero.get("admittance", "unity")
+    try:
+        admittance = time_domain_admittance(adm, n_poles=int(cfg.aero.get("sears_poles", 3)))
+    except ConfigurationError as exc:
+        raise ConfigurationError(f"aero.admittance = {adm!r}: {exc}") from exc
     t0 = time.perf_counter()
     modal = build_modal(cfg)
     section = build_section(cfg)
@@ -237,6 +235,7 @@ def build(cfg: DictConfig) -> dict[str, Any]:
         max_iter=int(s.max_iter),
         dtype=_DTYPES[cfg.dtype],
         critical_speed=critical,
+        admittance=admittance,
     )
     return {
         "modal": modal,
@@ -260,10 +259,13 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     se = objs["self_excited"]
     if isinstance(se, QuasiSteadyNonlinear):
         se = se.linearise(modal)
-    # S_AR on [0, f_N] (ERRATA 15): the spectra the time-domain forces actually have.
-    load = wind_buffeting_load(modal, section, wind, result.U, spectra="ar")
+    # S_AR on [0, f_N] (ERRATA 15): the spectra the time-domain forces actually have, with the
+    # time domain's own admittance (the Sears filter's rational H, or unity).
+    sim = objs["simulation"]
+    admittance = sim.admittance if sim.admittance is not None else "unity"
     f_n = 0.5 / wind.dt
     t0 = time.perf_counter()
+    load = wind_buffeting_load(modal, section, wind, result.U, spectra="ar", admittance=admittance)
     fd = buffeting_response(modal, load, self_excited=se, band=(0.0, f_n))
     idx = list(result.stations.values())
     rms = fd.rms(points=idx)  # (n_st, 3) for (p, h, θ)
@@ -276,7 +278,17 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     # and the linear interpolation of the forces between wind samples included): what the Monte
     # Carlo statistics estimate, so TD / discrete FD - 1 is Monte Carlo error only.
     t0 = time.perf_counter()
-    rms_d = objs["simulation"].frequency_domain("discrete").rms(points=idx)
+    rms_d = sim.frequency_domain("discrete").rms(points=idx)
+    seconds_d = time.perf_counter() - t0
+    rms_exact = None
+    if sim.admittance is not None:
+        # The physics the filter approximates: the exact Sears function in the same analysis.
+        exact = wind_buffeting_load(
+            modal, section, wind, result.U, spectra="ar", admittance="sears"
+        )
+        rms_exact = buffeting_response(modal, exact, self_excited=se, band=(0.0, f_n)).rms(
+            points=idx
+        )
 
     def table(r):
         return {
@@ -284,20 +296,29 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
             for k, name in enumerate(result.stations)
         }
 
-    return {
+    out = {
         "rms": table(rms),
         "rms_discrete": table(rms_d),
         "error_estimate": float(fd.error_estimate),
         "seconds": seconds,
-        "seconds_discrete": time.perf_counter() - t0,
+        "seconds_discrete": seconds_d,
         "f": f,
         "psd": psd,
         "note": (
             "input: the AR models' own spectra S_AR on [0, f_N] (ERRATA 15); 'rms': continuous-"
             "time H(ω) (independent analysis module); 'rms_discrete': the time-stepping scheme's "
             "exact stationary response"
+            + (
+                "; both with the time domain's Sears filter as admittance, 'rms_exact_sears' "
+                "with the exact Sears function (the filter's modelling error)"
+                if rms_exact is not None
+                else ""
+            )
         ),
     }
+    if rms_exact is not None:
+        out["rms_exact_sears"] = table(rms_exact)
+    return out
 
 
 def run_buffeting(cfg: DictConfig, out: Path) -> dict[str, Any]:
@@ -331,8 +352,9 @@ def run_buffeting(cfg: DictConfig, out: Path) -> dict[str, Any]:
     fd = None
     if cfg.outputs.frequency_domain:
         fd = _frequency_domain(objs, result)
-        keys = ("rms", "rms_discrete", "error_estimate", "seconds", "seconds_discrete", "note")
-        digest["frequency_domain"] = {k: fd[k] for k in keys}
+        keys = ("rms", "rms_discrete", "rms_exact_sears", "error_estimate", "seconds")
+        keys += ("seconds_discrete", "note")
+        digest["frequency_domain"] = {k: fd[k] for k in keys if k in fd}
         for key, ref in (("td_over_fd", "rms"), ("td_over_fd_discrete", "rms_discrete")):
             digest[key] = {
                 name: {

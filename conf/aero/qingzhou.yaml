@@ -1,9 +1,12 @@
 # Deck section aerodynamics of the Qingzhou bridge (Section 6.4, Appendix 2; ERRATA 3-5, 8, 11).
 rho: 1.225                # [kg/m^3]; the APDL script uses 1.237
 drag_reference: D         # C_D = 1.365 on the depth D = 2.69 m (ERRATA 5); "B" reproduces the APDL
-# Aerodynamic admittance of the buffeting forces. The time domain supports "unity" (the thesis's
-# choice); the frequency-domain cross-check also takes sears | liepmann | davenport.
+# Aerodynamic admittance of the buffeting forces: unity (the thesis's choice) or sears (in the
+# time domain its rational filter with sears_poles poles, whose error against the exact Sears
+# function is reported; the frequency-domain cross-check uses the same filter). liepmann and
+# davenport are |chi|^2 models: frequency-domain only (scripts/frequency_domain_qingzhou.py).
 admittance: unity
+sears_poles: 3
 # Flutter derivatives (Appendix 2) used by the rational and tabulated models
 derivatives:
   attack_angle: 0.0       # [deg] -3, 0 or 3

@@ -117,6 +117,45 @@ def test_sears_filter_time_domain_matches_its_transfer_function():
     assert state.shape == (1, 3)
 
 
+def test_sears_filter_discrete_transfer_is_exactly_what_apply_does():
+    # Given a sampled sinusoid, when filtered by apply, then after the start-up transient
+    # (decaying like E_max^n; 40/λ_min seconds leave e^-40) the output is Re(H_d w): exact, to
+    # round-off, since H_d describes the sampled recursion itself, not an approximation of it.
+    filt = SearsFilter.fit(3)
+    U, B, dt = 40.0, 32.0, 0.1
+    n = int(40 / filt.rates(U, B).min() / dt)
+    t = np.arange(n) * dt
+    for f in (0.05, 0.8, 3.7):
+        w = torch.tensor(np.cos(2 * np.pi * f * t), dtype=torch.float64)
+        y, _ = filt.apply(w, dt, U, B)
+        hd = filt.discrete_transfer(f, dt, U, B)
+        expected = np.real(hd * np.exp(2j * np.pi * f * t))
+        np.testing.assert_allclose(y.numpy()[-200:], expected[-200:], atol=1e-12)
+    assert filt.discrete_transfer(0.0, dt, U, B) == pytest.approx(1.0)
+
+
+def test_sears_filter_discrete_transfer_tends_to_the_continuous_one_at_second_order():
+    # The sampled recursion errs only through the linear interpolation of the input: the error
+    # at a fixed frequency falls 4x per halving of Δt.
+    filt = SearsFilter.fit(3)
+    U, B, f = 30.0, 32.0, 0.4
+    h = filt(f, U, B)
+    errs = [abs(filt.discrete_transfer(f, dt, U, B) - h) for dt in (0.1, 0.05, 0.025)]
+    assert errs[0] < 0.02
+    np.testing.assert_allclose(np.array(errs[:-1]) / np.array(errs[1:]), 4.0, rtol=0.05)
+
+
+def test_sears_filter_is_an_admittance_for_the_frequency_domain():
+    filt = SearsFilter.fit(3)
+    assert admittance(filt) is filt
+    f, U, B = np.array([0.0, 0.1, 1.0]), 30.0, 32.0
+    np.testing.assert_allclose(filt(f, U, B), filt.transfer(np.pi * f * B / U))
+    np.testing.assert_allclose(filt.squared(f, U, B), np.abs(filt(f, U, B)) ** 2)
+    # and it approximates the exact Sears |χ|² to its reported error
+    exact = admittance("sears").squared(f, U, B)
+    assert np.all(np.abs(filt.squared(f, U, B) / exact - 1) <= filt.error()["max_rel_error_chi2"])
+
+
 def test_buffeting_forces_are_the_linear_combination():
     s = SectionAero.qingzhou()
     u = torch.tensor([[1.0, -2.0]], dtype=torch.float64)
@@ -191,3 +230,17 @@ def test_modal_mean_forces():
     fbar = mean_forces(s, 30.0)
     expected = np.einsum("i,irn,r->n", m.tributary_lengths, m.shapes, fbar)
     np.testing.assert_allclose(fm, expected)
+
+
+def test_time_domain_admittance_resolves_names_and_rejects_frequency_domain_only_models():
+    from torchbuffet.aero.buffeting import time_domain_admittance
+
+    assert time_domain_admittance(None) is None
+    assert time_domain_admittance("unity") is None
+    filt = time_domain_admittance("sears")
+    assert isinstance(filt, SearsFilter) and filt.a.size == 3
+    assert time_domain_admittance("sears") is filt  # fitted once per process
+    assert time_domain_admittance(filt) is filt
+    for bad in ("liepmann", "davenport", lambda f, U, B: np.ones_like(f), 3.0):
+        with pytest.raises(ConfigurationError, match="frequency-domain only"):
+            time_domain_admittance(bad)

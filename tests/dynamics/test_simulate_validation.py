@@ -95,6 +95,67 @@ def test_given_substeps_when_simulated_then_rms_equals_the_discrete_fd_of_the_co
     _assert_within_3_se(res, sim.frequency_domain("discrete").rms(points=pts), pts, "substeps")
 
 
+@pytest.mark.parametrize("name", ("none", "rational"))
+def test_given_sears_filter_when_simulated_then_rms_equals_the_discrete_fd_within_3_se(name):
+    # With the rational Sears admittance on the buffeting forces, the time-domain RMS estimates
+    # the discrete scheme's response to the filtered force spectrum |H_d|² S_f (6 comparisons at
+    # 3 SE, as above); the admittance must also actually act: the vertical RMS at mid-span falls
+    # well below its unit-admittance value (|χ|² ≈ 0.4 near the first vertical mode).
+    modal = qz.small_model()
+    sim = _sim(modal, U_THESIS, name, admittance="sears")
+    res = sim.run(128, 512, batch=128, seed=13, psd_segment=0, n_histories=0)
+    fd = sim.frequency_domain("discrete")
+    pts = _station_points(sim)
+    _assert_within_3_se(res, fd.rms(points=pts), pts, f"{name} + Sears filter")
+    unity = _sim(modal, U_THESIS, name).frequency_domain("discrete").rms(points=pts)
+    assert fd.rms(points=pts)[0, 1] < 0.8 * unity[0, 1]
+    assert res.info["admittance"]["name"] == "sears_filter"
+
+
+def test_given_sears_filter_then_continuous_fd_is_the_analysis_module_with_the_filter_as_admittance():
+    # The simulation's continuous reference applies |H(k)|² to the tabulated load spectrum; the
+    # independent analysis module takes the same filter as an admittance object and the same
+    # S_AR: they must agree to the tabulation error of the former (< 0.5 %, as without the
+    # filter). Against the exact Sears function the RMS differs by at most about half the
+    # filter's reported |χ|² error (RMS ∝ √S).
+    from torchbuffet.analysis.frequency_domain import frequency_domain_buffeting
+
+    modal = qz.small_model()
+    sec = SectionAero.qingzhou()
+    op = _operator("rational", modal, U_THESIS)
+    sim = _sim(modal, U_THESIS, "rational", admittance="sears")
+    pts = _station_points(sim)
+    cont = sim.frequency_domain("continuous").rms(points=pts)
+    common = dict(model=op, spectra="ar", band=(0.0, 5.0))
+    wind = sim.wind
+    with_filter = frequency_domain_buffeting(
+        modal, sec, wind, U_THESIS, admittance=sim.admittance, **common
+    ).rms(points=pts)
+    exact = frequency_domain_buffeting(modal, sec, wind, U_THESIS, admittance="sears", **common)
+    np.testing.assert_allclose(cont[:, :2], with_filter[:, :2], rtol=5e-3)
+    bound = 0.5 * sim.admittance.error()["max_rel_error_chi2"]
+    ratio = with_filter[:, :2] / exact.rms(points=pts)[:, :2]
+    assert np.all(np.abs(ratio - 1) < bound), ratio
+
+
+def test_given_sears_filter_when_nonlinear_quasi_steady_then_gusts_are_filtered():
+    # The non-linear model filters the gusts at every point before its loads; to first order in
+    # the turbulence it must then equal its linearisation with the filter on the modal forces
+    # (the filter commutes with the linear projection). Turbulence scaled by 1e-3 leaves a
+    # relative remainder of order 1e-3 (see the unfiltered test above).
+    modal = qz.small_model()
+    sec = SectionAero.qingzhou()
+    wind = qz.scaled(qz.wind(modal, U_THESIS), 1e-3)
+    nl = build_self_excited("quasi_steady_nonlinear", modal, sec, U_THESIS, include_mean=False)
+    kw = dict(burn_in=50, admittance="sears")
+    lin = BuffetingSimulation(modal, sec, wind, U_THESIS, self_excited=nl.linearise(modal), **kw)
+    non = BuffetingSimulation(modal, sec, wind, U_THESIS, self_excited=nl, **kw)
+    h_lin = lin.run(2, 250, batch=2, seed=3, psd_segment=0).histories
+    h_non = non.run(2, 250, batch=2, seed=3, psd_segment=0).histories
+    rel = np.abs(h_non - h_lin).max(axis=(0, 1)) / np.abs(h_lin).max(axis=(0, 1))
+    assert np.all(rel < 2e-3), rel
+
+
 def _interpolated_force_reference(sim, n_f=4096, top=40.0):
     """Continuous-time RMS for the linearly interpolated sampled force (the substeps → ∞ limit).
 

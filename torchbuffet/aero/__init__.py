@@ -26,6 +26,7 @@ from .buffeting import (
     buffeting_forces,
     modal_buffeting_matrices,
     modal_buffeting_transfer,
+    time_domain_admittance,
 )
 from .flutter_derivatives import (
     FlutterDerivatives,
@@ -77,4 +78,5 @@ __all__ = [
     "qingzhou_flutter_derivatives",
     "quasi_steady_matrices",
     "thesis_published_rfa",
+    "time_domain_admittance",
 ]

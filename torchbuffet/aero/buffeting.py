@@ -46,9 +46,11 @@ Davenport, A. G. (1962), Proc. ICE 23. Thesis Eqs. (5.2)-(5.4).
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import scipy.special as sp
@@ -76,6 +78,7 @@ __all__ = [
     "modal_buffeting_transfer",
     "modal_mean_forces",
     "sears_function",
+    "time_domain_admittance",
 ]
 
 #: Registry of admittance classes; instantiate with :func:`admittance`.
@@ -282,6 +285,8 @@ class SearsFilter:
     a: np.ndarray
     beta: np.ndarray
     k_range: tuple[float, float] = (1e-3, 5.0)
+    #: The filter is also an admittance object (complex χ with phase) for the frequency domain.
+    has_phase: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         a = finite_array("a (residues)", self.a).reshape(-1)
@@ -373,6 +378,60 @@ class SearsFilter:
             "k_max": float(k.max()),
         }
 
+    def __call__(self, f, U, B) -> np.ndarray:
+        """The filter as an admittance: χ(f) = H(k), k = πfB/U (complex, shape of ``f``).
+
+        Lets the frequency domain use exactly the rational transfer function the time domain
+        integrates (``admittance=filt`` wherever an admittance is accepted).
+        """
+        k = np.pi * _freq(f) * positive("B [m]", B) / _speed(U)
+        return self.transfer(k)
+
+    def squared(self, f, U, B) -> np.ndarray:
+        """|H|² at f [Hz] (see :meth:`__call__`)."""
+        return np.abs(self(f, U, B)) ** 2
+
+    def step_coefficients(self, dt: float, U: float, B: float):
+        """Coefficients of the exact update for a piecewise-linear input, per pole.
+
+        z_{n+1} = E z_n + c0 w_n + c1 w_{n+1} with E = e^(-λΔt), g = (1 - E)/(λΔt),
+        c0 = g - E and c1 = 1 - g (E + c0 + c1 = 1: a constant input is passed unchanged).
+
+        Returns
+        -------
+        E, c0, c1 : numpy.ndarray
+            Each (n_poles,).
+        """
+        lam_dt = self.rates(U, B) * positive("dt [s]", dt)
+        e = np.exp(-lam_dt)
+        g = -np.expm1(-lam_dt) / lam_dt
+        return e, g - e, 1.0 - g
+
+    def discrete_transfer(self, f, dt: float, U: float, B: float) -> np.ndarray:
+        """Transfer function of :meth:`apply` on the samples: y = H_d(z) w, z = e^(i2πfΔt).
+
+        H_d(z) = a0 + Σ_j a_j (c0_j + c1_j z)/(z - E_j) (:meth:`step_coefficients`); it tends to
+        H(k) as Δt → 0, with an O((ωΔt)²) error from the linear interpolation of the input.
+
+        Parameters
+        ----------
+        f : array_like
+            [Hz] frequencies, any shape.
+        dt : float
+            [s] sampling step of the input.
+        U, B : float
+            [m/s] mean speed and [m] deck width.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, shape of ``f``; H_d(1) = 1.
+        """
+        f = _freq(f)
+        e, c0, c1 = self.step_coefficients(dt, U, B)
+        z = np.exp(2j * np.pi * f * dt)[..., None]
+        return self.a0 + np.sum(self.a * (c0 + c1 * z) / (z - e), axis=-1)
+
     def rates(self, U: float, B: float) -> np.ndarray:
         """[1/s] λ_j = β_j U / (B/2), shape (n_poles,)."""
         return self.beta * positive("U [m/s]", U) / (positive("B [m]", B) / 2)
@@ -419,21 +478,68 @@ class SearsFilter:
             States after the last sample, shape (*batch, n_poles), for the next chunk (pass it
             with ``w_prev=w[-1]``).
         """
-        dt = positive("dt [s]", dt)
-        lam = torch.as_tensor(self.rates(U, B), dtype=w.dtype, device=w.device)
-        e = torch.exp(-lam * dt)
-        g = (1 - e) / (lam * dt)
+        e, c0, c1 = (
+            torch.as_tensor(c, dtype=w.dtype, device=w.device)
+            for c in self.step_coefficients(dt, U, B)
+        )
         a = torch.as_tensor(self.a, dtype=w.dtype, device=w.device)
-        z = w[0].unsqueeze(-1).expand(*w.shape[1:], lam.numel()).clone() if state is None else state
+        n_p = self.a.size
+        z = w[0].unsqueeze(-1).expand(*w.shape[1:], n_p).clone() if state is None else state
+        if z.shape != (*w.shape[1:], n_p):
+            raise ShapeError(expected_given("state", f"shape {(*w.shape[1:], n_p)}", z))
         prev = w[0] if w_prev is None else w_prev
-        out = torch.empty_like(w)
+        # Forcing of each step, c0 w_n + c1 w_{n+1}, for the whole chunk at once; the recursion
+        # itself is a short loop of fused multiply-adds.
+        w_ext = torch.cat([prev.unsqueeze(0), w], 0).unsqueeze(-1)  # (n_t + 1, *batch, 1)
+        drive = c0 * w_ext[:-1] + c1 * w_ext[1:]  # (n_t, *batch, n_poles)
+        states = torch.empty_like(drive)
         for n in range(w.shape[0]):
-            cur = w[n].unsqueeze(-1)
-            pv = prev.unsqueeze(-1)
-            z = e * z + cur - e * pv - g * (cur - pv)
-            out[n] = self.a0 * w[n] + (z * a).sum(-1)
-            prev = w[n]
+            z = torch.addcmul(drive[n], e, z)
+            states[n] = z
+        out = torch.matmul(states, a).add_(w, alpha=self.a0)
         return out, z
+
+
+@functools.lru_cache(maxsize=8)
+def _fitted_sears_filter(n_poles: int) -> SearsFilter:
+    return SearsFilter.fit(n_poles)
+
+
+def time_domain_admittance(spec=None, *, n_poles: int = 3) -> SearsFilter | None:
+    """The admittance of a time-domain simulation: ``None`` (χ = 1) or a :class:`SearsFilter`.
+
+    Parameters
+    ----------
+    spec : None, "unity", "sears" or SearsFilter
+        ``None``/"unity"/"none"/"one": no filter; "sears": :meth:`SearsFilter.fit` with
+        ``n_poles`` (fitted once per process); a :class:`SearsFilter`: used as given.
+    n_poles : int, optional
+        Poles of the fitted filter (default 3: |χ|² within 9 % of the exact Sears function).
+
+    Raises
+    ------
+    ConfigurationError
+        For other admittances: the |χ|²-only models (Liepmann, Davenport) and user callables have
+        no causal state-space realisation here; use them in the frequency domain.
+    """
+    if spec is None or isinstance(spec, UnityAdmittance):
+        return None
+    if isinstance(spec, SearsFilter):
+        return spec
+    if isinstance(spec, str):
+        name = spec.lower()
+        if name in ("unity", "none", "one"):
+            return None
+        if name in ("sears", "sears_filter"):
+            return _fitted_sears_filter(positive_int("n_poles", n_poles))
+    raise ConfigurationError(
+        expected_given(
+            "time-domain admittance",
+            "'unity', 'sears' (its rational filter) or a SearsFilter; liepmann, davenport and "
+            "user callables are frequency-domain only",
+            spec,
+        )
+    )
 
 
 # ---------------------------------------------------------------------- forces

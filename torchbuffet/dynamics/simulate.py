@@ -4,7 +4,9 @@ One :class:`BuffetingSimulation` couples, for one mean wind speed U,
 
 * a :class:`~torchbuffet.wind.WindSimulator` (AR or SRM streams of u and w at the load points),
 * the buffeting loads of a :class:`~torchbuffet.aero.SectionAero` (quasi-steady, Eq. 5.3/5.4 with
-  ERRATA 3), projected to modal forces f_b = G_u u + G_w w with the tributary lengths,
+  ERRATA 3), projected to modal forces f_b = G_u u + G_w w with the tributary lengths, optionally
+  passed through the rational Sears filter (:class:`~torchbuffet.aero.buffeting.SearsFilter`,
+  the time-domain aerodynamic admittance),
 * a self-excited force model: a :class:`~torchbuffet.aero.self_excited.LinearSelfExcited`
   (``none``, ``quasi_steady``, ``rational``) inside the monolithic Newmark step, or the
   :class:`~torchbuffet.aero.self_excited.QuasiSteadyNonlinear` load evaluated from the
@@ -74,6 +76,20 @@ Frequency-domain references of the same simulation
   samples). For the Qingzhou case both are below 1 % of the RMS
   (scripts/td_vs_fd_qingzhou.py).
 
+Aerodynamic admittance
+----------------------
+The thesis takes χ = 1. With ``admittance="sears"`` (or a fitted
+:class:`~torchbuffet.aero.buffeting.SearsFilter`) the buffeting forces pass through the rational
+approximation H(k) of the leading-edge Sears function, k = ωB/(2U), advanced with the exact
+update for piecewise-linear input. One mean speed acts along the deck, so the filter is the same
+at every load point and commutes with the (linear) projection to modal forces: the linear models
+filter the n_modes modal forces, not the 2 n_pts gusts (exact, and cheaper). The non-linear
+quasi-steady model filters the gusts u, w at every point before its loads (an "equivalent gust":
+the admittance of the linearised loads, a modelling choice for the non-linear ones). The
+frequency-domain references apply |H_d(z)|² (discrete, the sampled recursion exactly) or |H|²
+(continuous) to the load spectrum; the filter's own error against the exact Sears function is
+:meth:`~torchbuffet.aero.buffeting.SearsFilter.error` (|χ|² within 9 % for 3 poles).
+
 References
 ----------
 Thesis Sections 5.2-5.3 and 6.4; ERRATA 3, 6, 10, 15.
@@ -93,7 +109,12 @@ import numpy as np
 import torch
 
 from .._checks import nonnegative, positive, positive_int
-from ..aero.buffeting import modal_buffeting_matrices, modal_mean_forces
+from ..aero.buffeting import (
+    SearsFilter,
+    modal_buffeting_matrices,
+    modal_mean_forces,
+    time_domain_admittance,
+)
 from ..aero.section import SectionAero
 from ..aero.self_excited import LinearSelfExcited, QuasiSteadyNonlinear
 from ..analysis.stats import StreamingWelch
@@ -568,6 +589,10 @@ class BuffetingSimulation:
         [m] a deck displacement amplitude treated as divergence (default 1000 m).
     dtype : torch.dtype, optional
         torch.float64 (default) or torch.float32.
+    admittance : "unity", "sears", SearsFilter or None, optional
+        Aerodynamic admittance of the buffeting forces (module docstring): ``None``/"unity"
+        (default, the thesis's χ = 1), "sears" (the 3-pole :class:`SearsFilter`) or a fitted
+        filter. |χ|²-only models (Liepmann, Davenport) have no causal realisation here.
     critical_speed : float or callable, optional
         [m/s] the critical (flutter or divergence) speed, when known, quoted by the stability
         pre-check and by :class:`~torchbuffet.errors.AeroelasticInstabilityError`; or a factory
@@ -623,6 +648,7 @@ class BuffetingSimulation:
         displacement_bound: float = 1000.0,
         dtype: torch.dtype = torch.float64,
         critical_speed: float | Callable[[float], LinearSelfExcited] | None = None,
+        admittance: str | SearsFilter | None = None,
     ):
         if not isinstance(modal, ModalModel):
             raise ConfigurationError(expected_given("modal", "a ModalModel", modal))
@@ -651,6 +677,7 @@ class BuffetingSimulation:
                 )
             )
         self.modal, self.section, self.wind = modal, section, wind
+        self.admittance = time_domain_admittance(admittance)
         self.dt_wind = positive("wind.dt [s]", wind.dt)
         self.substeps = positive_int("substeps", substeps)
         self.dt = self.dt_wind / self.substeps
@@ -725,8 +752,11 @@ class BuffetingSimulation:
             )
             decay = None
         else:
-            # Oscillatory and real (lag-state) eigenvalues alike: the slowest one governs.
+            # Oscillatory and real (lag-state) eigenvalues alike: the slowest one governs, and
+            # the admittance filter's states start from a steady state, not a stationary one.
             decay = float((-eig.real).min())
+            if self.admittance is not None:
+                decay = min(decay, float(self.admittance.rates(self.U, section.B).min()))
         self.slowest_decay_rate = decay
         self.burn_in = self._burn_in_steps(burn_in, decay)
         self.critical_speed = critical_speed
@@ -906,6 +936,8 @@ class BuffetingSimulation:
     def modal_load_spectrum(self, f) -> np.ndarray:
         """One-sided spectrum of the sampled modal buffeting force, (n_f, n_modes, n_modes).
 
+        Unit admittance: :meth:`frequency_domain` applies :meth:`admittance_gain` on top.
+
         S_f(f) = Σ_c G_c S_c(f) G_cᵀ over c = u, w, with the wind generators' own spectra on
         [0, f_N]. For an AR model S_c = 2Δt A⁻¹ L_N L_Nᵀ A^{-H}, A(f) = I - Σ_k Ψ_k e^{-i2πfkΔt},
         evaluated here as 2Δt Z Zᴴ with Z = G_c A⁻¹ L_N (one solve with n_modes right-hand sides
@@ -955,6 +987,24 @@ class BuffetingSimulation:
                     )
                 )
         return 0.5 * (out + np.conj(np.swapaxes(out, 1, 2)))
+
+    def admittance_gain(self, f, kind: str = "discrete") -> np.ndarray:
+        """|χ|² of the time-domain admittance at f [Hz], shape (n_f,) (ones for unity).
+
+        ``kind="discrete"``: |H_d(e^{i2πfΔt_w})|² of the sampled filter recursion (what the
+        simulated forces have exactly); ``"continuous"``: |H(k)|², k = πfB/U.
+        """
+        f = np.atleast_1d(np.asarray(f, dtype=float))
+        filt = self.admittance
+        if filt is None:
+            return np.ones(f.shape)
+        if kind == "discrete":
+            h = filt.discrete_transfer(f, self.dt_wind, self.U, self.section.B)
+        elif kind == "continuous":
+            h = filt(f, self.U, self.section.B)
+        else:
+            raise UnknownNameError("admittance gain kind", kind, ("discrete", "continuous"))
+        return np.abs(h) ** 2
 
     def load_spectrum_grid(self, n_f: int) -> tuple[np.ndarray, np.ndarray]:
         """Uniform grid f_k = k f_N / n_f [Hz], k = 0..n_f, and :meth:`modal_load_spectrum` on it.
@@ -1043,6 +1093,7 @@ class BuffetingSimulation:
                 raise ShapeError(
                     expected_given("load_spectrum", f"shape ({n_f + 1}, {n}, {n})", s_f)
                 )
+        s_f = s_f * self.admittance_gain(f, kind)[:, None, None]
         if kind == "continuous":
             return buffeting_response(
                 self.modal,
@@ -1199,6 +1250,7 @@ class BuffetingSimulation:
             "chunk_steps": chunk_steps,
             "critical_speed_m_s": self.critical_speed,
             "wind": self.wind.summary(),
+            "admittance": self._admittance_info(),
         }
         return BuffetingResult(
             U=self.U,
@@ -1224,6 +1276,37 @@ class BuffetingSimulation:
             wall_seconds=time.perf_counter() - t0,
             info=info,
         )
+
+    def _admittance_info(self) -> dict[str, Any]:
+        filt = self.admittance
+        if filt is None:
+            return {"name": "unity"}
+        return {
+            "name": "sears_filter",
+            "residues": filt.a.tolist(),
+            "poles_k": filt.beta.tolist(),
+            "rates_per_s": filt.rates(self.U, self.section.B).tolist(),
+            "error_vs_exact_sears": filt.error(),
+        }
+
+    def _filter(self, x: torch.Tensor, carry: dict) -> torch.Tensor:
+        """Pass a chunk (n, b, m) of wind-step samples through the admittance filter.
+
+        ``carry`` holds the filter states and the last raw sample between chunks (empty at the
+        start: the states start in the steady state of the first sample).
+        """
+        if self.admittance is None:
+            return x
+        y, carry["state"] = self.admittance.apply(
+            x,
+            self.dt_wind,
+            self.U,
+            self.section.B,
+            state=carry.get("state"),
+            w_prev=carry.get("last"),
+        )
+        carry["last"] = x[-1]
+        return y
 
     def _update_peak(self, peak: torch.Tensor, q: torch.Tensor, block: int) -> None:
         """peak = max(peak, max_t |q_t Φ|) over the steps of q (n, b, n_modes), in time blocks."""
@@ -1256,16 +1339,19 @@ class BuffetingSimulation:
         need_stations = hist is not None or tracker is not None
         state: NewmarkState | None = None
         last_force = last_wind = None
+        carry: dict[str, torch.Tensor] = {}  # admittance filter states between chunks
         step = 0  # wind steps simulated (excluding the initial sample)
         for u, w in stream:
             if self.nonlinear:
                 uw = torch.cat([u, w], dim=-1)  # (n, b, 2 n_pts), read by the load per step
+                uw = self._filter(uw, carry)
                 forces = None
             else:
                 uw = None
                 # f = u G_uᵀ + w G_wᵀ as two GEMMs over all (step, realisation) rows
                 forces = torch.matmul(u, self._g_u)
                 forces.view(-1, n_modes).addmm_(w.reshape(-1, n_pts), self._g_w)
+                forces = self._filter(forces, carry)
             if state is None:
                 if self.nonlinear:
                     q_start = self.static.q if self.total else np.zeros(n_modes)
