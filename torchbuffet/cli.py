@@ -21,6 +21,7 @@ Usage::
     torchbuffet +experiment=fig634                           # the thesis's Fig. 6.34 sweep
     torchbuffet +experiment=wind                             # the wind field alone
     torchbuffet +experiment=quick                            # a smoke run in seconds
+    torchbuffet aero.admittance=sears                        # Sears admittance (rational filter)
 
 After a multirun, :class:`AggregateSweep` (a Hydra callback, conf/hydra/default.yaml) gathers the
 jobs' ``results.json`` into ``sweep_summary.json`` and ``rms_vs_speed.png`` in the sweep folder.
@@ -391,6 +392,9 @@ def run_buffeting(cfg: DictConfig, out: Path) -> dict[str, Any]:
             for c, v in st.items()
         )
         print(f"U = {result.U:g} m/s, {result.model}, {name}: RMS {line}")
+        if fd is not None and "rms_exact_sears" in fd:
+            exact = ", ".join(f"{c} {v:.4g}" for c, v in fd["rms_exact_sears"][name].items())
+            print(f"    FD with the exact Sears function (the filter's error): {exact}")
     print(f"results in {out}")
     return digest
 
