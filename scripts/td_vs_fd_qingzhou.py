@@ -20,6 +20,11 @@ above ≈ 26 m/s) and the AR wind of the fidelity-selected orders, the script re
 ``load_table``
     The continuous solution interpolates the load spectrum linearly on the uniform grid: the
     change when the grid is halved, /3, estimates that error (second order).
+``sears_admittance``
+    At 42 m/s, the rational model with the Sears admittance through its rational filter: TD
+    against the scheme-exact FD and the continuous FD with the same filter, the continuous FD
+    with the exact Sears function (``filter_over_exact_sears``), and the exact-Sears response
+    relative to unit admittance (``exact_sears_over_unity``).
 ``fig_6_34``
     Mid-span vertical RMS at 24, 28, 32, 36 m/s for the three models (TD with SE, FD discrete
     and continuous), and the ratios quasi_steady/none, rational/none and rational/quasi_steady
@@ -58,7 +63,11 @@ from torchbuffet.aero.flutter_derivatives import qingzhou_flutter_derivatives
 from torchbuffet.aero.rational import fit_rational
 from torchbuffet.aero.section import SectionAero
 from torchbuffet.aero.self_excited import build_self_excited
-from torchbuffet.analysis.frequency_domain import TabulatedModalLoad, buffeting_response
+from torchbuffet.analysis.frequency_domain import (
+    TabulatedModalLoad,
+    buffeting_response,
+    wind_buffeting_load,
+)
 from torchbuffet.dynamics.simulate import COMPONENTS, BuffetingSimulation
 from torchbuffet.structure.bridges.qingzhou import qingzhou_modal_model
 from torchbuffet.structure.modal import ModalModel
@@ -307,6 +316,43 @@ def main(argv=None) -> dict:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     psd_figure(fig_path, results["rational"], *fds["rational"], "mid-span")
     out["figure"] = str(fig_path)
+
+    # ------------------------------------------------------------ Sears admittance
+    # The rational model with the time domain's Sears filter on the buffeting forces: TD against
+    # the scheme-exact FD (|H_d|² on the load spectrum) and the continuous FD (|H|²), and the
+    # continuous FD with the exact Sears function (the filter's modelling error).
+    sim_s = BuffetingSimulation(
+        modal,
+        section,
+        wind,
+        U,
+        self_excited=operator("rational", modal, U, rfa),
+        admittance="sears",
+    )
+    t0 = time.perf_counter()
+    res_s = sim_s.run(R, n_t, batch=min(batch, R), seed=args.seed, n_histories=0)
+    t_td = time.perf_counter() - t0
+    disc_s = sim_s.frequency_domain("discrete", n_f=n_f, load_spectrum=s_f)
+    cont_s = sim_s.frequency_domain("continuous", n_f=n_f, load_spectrum=s_f)
+    exact_load = wind_buffeting_load(modal, section, wind, U, spectra="ar", admittance="sears")
+    exact = buffeting_response(
+        modal, exact_load, self_excited=sim_s.self_excited, band=(0.0, 0.5 / DT)
+    )
+    cmp_s = compare(res_s, disc_s, cont_s, sim_s.stations)
+    for st, i in sim_s.stations.items():
+        e = exact.rms(points=[i])[0]
+        u1 = fds["rational"][1].rms(points=[i])[0]
+        for k, comp in enumerate(COMPONENTS):
+            cmp_s[st][comp]["fd_exact_sears"] = float(e[k])
+            cmp_s[st][comp]["filter_over_exact_sears"] = cmp_s[st][comp]["fd_continuous"] / e[k]
+            cmp_s[st][comp]["exact_sears_over_unity"] = float(e[k] / u1[k])
+    out["sears_admittance"] = {
+        "model": "rational",
+        "filter": res_s.info["admittance"],
+        "td_seconds": t_td,
+        "stations": cmp_s,
+    }
+    print(f"42 m/s rational + Sears filter: TD {t_td:.0f} s", flush=True)
 
     # ------------------------------------------------------------ Fig. 6.34
     fig634 = {}

@@ -36,6 +36,10 @@ def test_td_vs_fd_quick_mode_writes_the_study_and_the_psd_figure(tmp_path):
             assert abs(split["discrete_substeps2_over_interpolated"] - 1) < abs(
                 split["discrete_over_interpolated"] - 1
             )
+    sears = report["sears_admittance"]["stations"]["mid-span"]["h"]
+    unity = report["U42"]["rational"]["mid-span"]["h"]
+    assert sears["fd_discrete"] < 0.8 * unity["fd_discrete"]  # |χ|² ≈ 0.4 near the mode
+    assert abs(sears["filter_over_exact_sears"] - 1) < 0.05
     assert set(report["fig_6_34"]) == {"24", "28", "32", "36"}
     assert "rational/quasi_steady" in report["fig_6_34"]["24"]["ratios"]
     assert report["nonlinear"]["small_turbulence_limit"]["turbulence_scale"] == 1e-3
