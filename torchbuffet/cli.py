@@ -279,7 +279,10 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     # and the linear interpolation of the forces between wind samples included): what the Monte
     # Carlo statistics estimate, so TD / discrete FD - 1 is Monte Carlo error only.
     t0 = time.perf_counter()
-    rms_d = sim.frequency_domain("discrete").rms(points=idx)
+    fd_d = sim.frequency_domain("discrete")
+    rms_d = fd_d.rms(points=idx)
+    phys_d = fd_d.physical_psd(idx)  # (n_f, n_st, 3) on the uniform grid
+    psd_d = {name: phys_d[:, k] for k, name in enumerate(result.stations)}
     seconds_d = time.perf_counter() - t0
     rms_exact = None
     if sim.admittance is not None:
@@ -305,6 +308,8 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
         "seconds_discrete": seconds_d,
         "f": f,
         "psd": psd,
+        "f_discrete": fd_d.f,
+        "psd_discrete": psd_d,
         "note": (
             "input: the AR models' own spectra S_AR on [0, f_N] (ERRATA 15); 'rms': continuous-"
             "time H(ω) (independent analysis module); 'rms_discrete': the time-stepping scheme's "

@@ -156,8 +156,9 @@ def response_figures(
     out : path
         Folder for the PNGs.
     frequency_domain : mapping, optional
-        ``{"f": (n_f,), "psd": {station: (n_f, 3)}}`` of a frequency-domain solution, drawn on
-        the PSDs.
+        ``{"f": (n_f,), "psd": {station: (n_f, 3)}}`` of the continuous frequency-domain
+        solution, drawn on the PSDs; with ``"f_discrete"`` and ``"psd_discrete"`` also the
+        scheme-exact one (which the time-domain Welch estimate follows up to f_N).
     modal : ModalModel, optional
         Its frequencies are marked on the PSDs.
     """
@@ -182,10 +183,14 @@ def response_figures(
         fig, axes = plt.subplots(3, len(stations), figsize=(6.0 * len(stations), 9), squeeze=False)
         for j, st in enumerate(stations):
             for i, c in enumerate(comps):
-                ref = None
-                if frequency_domain is not None and st in frequency_domain.get("psd", {}):
-                    k = ("p", "h", "theta").index(c)
-                    ref = (frequency_domain["f"], frequency_domain["psd"][st][:, k])
+                ref = []
+                k = ("p", "h", "theta").index(c)
+                fd = frequency_domain or {}
+                if st in fd.get("psd", {}):
+                    ref.append((fd["f"], fd["psd"][st][:, k], "frequency domain (continuous)"))
+                if st in fd.get("psd_discrete", {}):
+                    f_d, s_d = fd["f_discrete"][1:], fd["psd_discrete"][st][1:, k]
+                    ref.append((f_d, s_d, "frequency domain (scheme-exact)"))
                 ax = result.plot_psd(st, c, ax=axes[i, j], reference=ref, mark=mark)
                 ax.set_xlim(0.01, result.psd_f[-1])
         fig.suptitle(f"Response PSDs (Figs. 6.21-6.22; grey lines: modal frequencies), {tag}")

@@ -494,10 +494,13 @@ class BuffetingResult:
 
         Parameters
         ----------
-        reference : tuple (f [Hz], S), optional
-            A frequency-domain solution to draw on top.
+        reference : tuple (f [Hz], S[, label]) or a list of them, optional
+            Frequency-domain solutions to draw on top.
         mark : sequence of float, optional
             [Hz] frequencies to mark (e.g. the modal frequencies).
+
+        The vertical axis spans ten decades below the peak: the scheme's spectrum falls
+        steeply at the Nyquist frequency, which would otherwise compress the plot.
         """
         import matplotlib.pyplot as plt
 
@@ -507,9 +510,18 @@ class BuffetingResult:
         k = COMPONENTS.index(component)
         if ax is None:
             _, ax = plt.subplots(figsize=(6, 3.5))
-        ax.loglog(self.psd_f[1:], self.psd[1:, s, k], lw=0.9, label=label)
-        if reference is not None:
-            ax.loglog(reference[0], reference[1], "k--", lw=0.9, label="frequency domain")
+        td = self.psd[1:, s, k]
+        ax.loglog(self.psd_f[1:], td, lw=0.9, label=label)
+        refs = [] if reference is None else reference
+        if isinstance(refs, tuple):
+            refs = [refs]
+        for j, ref in enumerate(refs):
+            f_r, s_r = ref[0], ref[1]
+            lab = ref[2] if len(ref) > 2 else "frequency domain"
+            ax.loglog(f_r, s_r, ("k--", "C3:", "C2-.")[j % 3], lw=0.9, label=lab)
+        top = float(np.max(td)) if td.size else 0.0
+        if top > 0:
+            ax.set_ylim(bottom=top * 1e-10)
         for fm in mark or ():
             ax.axvline(fm, color="0.7", lw=0.6, zorder=0)
         ax.set_xlabel("f [Hz]")
