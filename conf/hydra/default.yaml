@@ -26,6 +26,7 @@ help:
       torchbuffet -m U=24,28,32,36 self_excited=none,quasi_steady,rational
       torchbuffet +experiment=wind        (the wind field alone)
       torchbuffet +experiment=quick       (a smoke run)
+      torchbuffet aero.admittance=sears   (Sears admittance through its rational filter)
   footer: |-
     Results go to outputs/runs/<date>/<time>/ (sweeps: outputs/multirun/...).
     Documentation: README.md; conventions: the torchbuffet package docstring.
