@@ -68,6 +68,18 @@ def test_given_sears_admittance_when_buffeting_job_runs_then_filter_is_used_and_
     assert h_s < 0.8 * unity["frequency_domain"]["rms_discrete"]["mid-span"]["h"]
 
 
+def test_given_srm_wind_when_buffeting_job_runs_then_records_cover_the_burn_in(tmp_path):
+    # wind.method=srm: whole SRM records long enough for burn-in + record, and both FD
+    # references from the target spectra it samples.
+    digest = run(_cfg([*SMALL, "U=30", "self_excited=none", "wind.method=srm"]), tmp_path)
+    assert digest["wind_method"] == "srm" and digest["ar_orders"] == {"u": None, "w": None}
+    fd = digest["frequency_domain"]
+    assert "SRM" in fd["note"]
+    for c in ("p", "h", "theta"):
+        assert fd["rms"]["mid-span"][c] > 0 and fd["rms_discrete"]["mid-span"][c] > 0
+    assert digest["n_t"] == 512
+
+
 def test_given_wind_experiment_when_run_then_validation_figures_are_written(tmp_path):
     digest = run(
         _cfg(
@@ -98,6 +110,7 @@ def test_given_wind_experiment_when_run_then_validation_figures_are_written(tmp_
         ("job=bogus", "job"),
         ("aero.admittance=liepmann", "frequency-domain only"),
         ("dtype=float16", "dtype"),
+        ("wind.method=fft", "wind.method"),
         ("bridge.damping.kind=viscous", "damping.kind"),
     ],
 )

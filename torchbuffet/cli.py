@@ -99,8 +99,12 @@ def build_section(cfg: DictConfig):
     return SectionAero.qingzhou(rho=float(cfg.aero.rho), drag_reference=cfg.aero.drag_reference)
 
 
-def build_wind(cfg: DictConfig, modal, U: float):
-    """The WindField at the modal load points and its fitted WindSimulator."""
+def build_wind(cfg: DictConfig, modal, U: float, n_t: int | None = None):
+    """The WindField at the modal load points and its WindSimulator.
+
+    ``wind.method``: "ar" (the fitted AR models) or "srm" (the spectral representation method,
+    which synthesises whole records of up to ``n_t`` steps).
+    """
     from .wind import WindField, WindSimulator
 
     w = cfg.wind
@@ -125,6 +129,19 @@ def build_wind(cfg: DictConfig, modal, U: float):
             expected_given("wind.u_spectrum", "'davenport' for the Qingzhou field", w.u_spectrum)
         )
     field = field.with_points(modal.coordinates)
+    method = w.get("method", "ar")
+    if method == "srm":
+        if n_t is None:  # the record and its initial sample; the burn-in may need more
+            n_t = int(cfg.mc.n_t) + 1
+        return field, WindSimulator.from_field(
+            field,
+            float(w.dt),
+            method="srm",
+            n_t=int(n_t),
+            srm_indexing=w.get("srm_indexing", "double"),
+        )
+    if method != "ar":
+        raise ConfigurationError(expected_given("wind.method", "'ar' or 'srm'", method))
     order = w.ar_order if isinstance(w.ar_order, str) else int(w.ar_order)
     sim = WindSimulator.from_field(
         field,
@@ -220,24 +237,36 @@ def build(cfg: DictConfig) -> dict[str, Any]:
     stations = None
     if cfg.mc.stations:
         stations = {f"point {int(p)}": int(p) - 1 for p in cfg.mc.stations}
-    sim = BuffetingSimulation(
-        modal,
-        section,
-        wind,
-        U,
-        self_excited=se,
-        substeps=int(s.substeps),
-        burn_in=s.burn_in,
-        stations=stations,
-        beta=float(s.beta),
-        gamma=float(s.gamma),
-        scheme=s.scheme,
-        rtol=None if s.rtol is None else float(s.rtol),
-        max_iter=int(s.max_iter),
-        dtype=_DTYPES[cfg.dtype],
-        critical_speed=critical,
-        admittance=admittance,
-    )
+
+    def simulation(wind):
+        return BuffetingSimulation(
+            modal,
+            section,
+            wind,
+            U,
+            self_excited=se,
+            substeps=int(s.substeps),
+            burn_in=s.burn_in,
+            stations=stations,
+            beta=float(s.beta),
+            gamma=float(s.gamma),
+            scheme=s.scheme,
+            rtol=None if s.rtol is None else float(s.rtol),
+            max_iter=int(s.max_iter),
+            dtype=_DTYPES[cfg.dtype],
+            critical_speed=critical,
+            admittance=admittance,
+        )
+
+    sim = simulation(wind)
+    if cfg.wind.get("method", "ar") == "srm":
+        # The SRM synthesises whole records of up to its FFT length (the power of two above
+        # the length asked for): they must also cover the burn-in, known only now.
+        needed = sim.burn_in + int(cfg.mc.n_t) + 1
+        if any(g.n_fft < needed for g in wind.generators.values()):
+            field, wind = build_wind(cfg, modal, U, n_t=needed)
+            sim = simulation(wind)
+        t_wind = time.perf_counter() - t0 - t_modal
     return {
         "modal": modal,
         "section": section,
@@ -252,7 +281,11 @@ def build(cfg: DictConfig) -> dict[str, Any]:
 
 # ====================================================================== jobs
 def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
-    """Frequency-domain RMS and PSDs at the stations, driven by the AR models' own spectra."""
+    """Frequency-domain RMS and PSDs at the stations, driven by the wind generators' spectra.
+
+    AR models: their own spectra S_AR on [0, f_N] (ERRATA 15); SRM: the target it samples, on
+    [0, f_N].
+    """
     from .aero.self_excited import QuasiSteadyNonlinear
     from .analysis.frequency_domain import buffeting_response, wind_buffeting_load
 
@@ -260,13 +293,28 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     se = objs["self_excited"]
     if isinstance(se, QuasiSteadyNonlinear):
         se = se.linearise(modal)
-    # S_AR on [0, f_N] (ERRATA 15): the spectra the time-domain forces actually have, with the
-    # time domain's own admittance (the Sears filter's rational H, or unity).
+    # The spectra the time-domain forces actually have, on [0, f_N], with the time domain's own
+    # admittance (the Sears filter's rational H, or unity).
     sim = objs["simulation"]
     admittance = sim.admittance if sim.admittance is not None else "unity"
     f_n = 0.5 / wind.dt
+    srm = not all(hasattr(g, "psi") for g in wind.generators.values())
+
+    def wind_load(adm):
+        if srm:
+            return wind_buffeting_load(
+                modal,
+                section,
+                objs["field"],
+                result.U,
+                spectra="target",
+                band=(0.0, f_n),
+                admittance=adm,
+            )
+        return wind_buffeting_load(modal, section, wind, result.U, spectra="ar", admittance=adm)
+
     t0 = time.perf_counter()
-    load = wind_buffeting_load(modal, section, wind, result.U, spectra="ar", admittance=admittance)
+    load = wind_load(admittance)
     fd = buffeting_response(modal, load, self_excited=se, band=(0.0, f_n))
     idx = list(result.stations.values())
     rms = fd.rms(points=idx)  # (n_st, 3) for (p, h, θ)
@@ -287,12 +335,9 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     rms_exact = None
     if sim.admittance is not None:
         # The physics the filter approximates: the exact Sears function in the same analysis.
-        exact = wind_buffeting_load(
-            modal, section, wind, result.U, spectra="ar", admittance="sears"
-        )
-        rms_exact = buffeting_response(modal, exact, self_excited=se, band=(0.0, f_n)).rms(
-            points=idx
-        )
+        rms_exact = buffeting_response(
+            modal, wind_load("sears"), self_excited=se, band=(0.0, f_n)
+        ).rms(points=idx)
 
     def table(r):
         return {
@@ -311,7 +356,12 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
         "f_discrete": fd_d.f,
         "psd_discrete": psd_d,
         "note": (
-            "input: the AR models' own spectra S_AR on [0, f_N] (ERRATA 15); 'rms': continuous-"
+            (
+                "input: the target spectra on [0, f_N] that the SRM samples"
+                if srm
+                else "input: the AR models' own spectra S_AR on [0, f_N] (ERRATA 15)"
+            )
+            + "; 'rms': continuous-"
             "time H(ω) (independent analysis module); 'rms_discrete': the time-stepping scheme's "
             "exact stationary response"
             + (
@@ -377,7 +427,9 @@ def run_buffeting(cfg: DictConfig, out: Path) -> dict[str, Any]:
         "damping_ratios": modal.damping_ratios.tolist(),
         "types": list(modal.mode_types),
     }
-    digest["ar_orders"] = {c: g.order for c, g in objs["wind"].generators.items()}
+    gens = objs["wind"].generators
+    digest["wind_method"] = "ar" if all(hasattr(g, "psi") for g in gens.values()) else "srm"
+    digest["ar_orders"] = {c: getattr(g, "order", None) for c, g in gens.items()}
     digest["critical_speed"] = objs["critical_speed"]
     digest["build_seconds"] = objs["build_seconds"]
     (out / "results.json").write_text(json.dumps(digest, indent=2, default=float))
@@ -425,7 +477,8 @@ def run_wind(cfg: DictConfig, out: Path) -> dict[str, Any]:
     digest = {
         "U": float(cfg.U),
         "field": field.notes,
-        "orders": {c: g.order for c, g in sim.generators.items()},
+        "method": cfg.wind.get("method", "ar"),
+        "orders": {c: getattr(g, "order", None) for c, g in sim.generators.items()},
         "sigma_target_nyquist": {c: float(field.sigma(c, dt=sim.dt)[mid]) for c in ("u", "w")},
         "sigma_simulated": {"u": float(u[:, :, mid].std()), "w": float(w[:, :, mid].std())},
         "selection": {

@@ -13,6 +13,11 @@ coherence:
   Cz: 10.0
   C_w: 8.0                # w coherence (3.24)
 dt: 0.1                   # [s] time step of the wind (and of the output)
+# Generator: "ar" (the thesis's multivariate AR model, streamed) or "srm" (spectral representation,
+# Shinozuka-Deodatis with the FFT: a cross-check; it synthesises whole records, so memory grows
+# with mc.n_t x mc.batch, and the ar_* keys below are unused)
+method: ar
+srm_indexing: double      # "double" (Deodatis, ergodic samples) or "single"
 # AR order: "fidelity" (smallest p with S_AR within +-10 % of the target over 0.05-1 Hz and the
 # neighbouring coherence within +-0.05; ERRATA 16), "aic" (the thesis's criterion), or an integer.
 ar_order: fidelity

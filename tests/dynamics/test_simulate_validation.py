@@ -28,6 +28,7 @@ from torchbuffet.analysis.frequency_domain import TabulatedModalLoad, buffeting_
 from torchbuffet.dynamics.simulate import BuffetingResult, BuffetingSimulation
 from torchbuffet.errors import AeroelasticInstabilityError
 from torchbuffet.structure.bridges.qingzhou import qingzhou_modal_model
+from torchbuffet.wind import WindField, WindSimulator
 
 from . import _qingzhou as qz
 
@@ -154,6 +155,26 @@ def test_given_sears_filter_when_nonlinear_quasi_steady_then_gusts_are_filtered(
     h_non = non.run(2, 250, batch=2, seed=3, psd_segment=0).histories
     rel = np.abs(h_non - h_lin).max(axis=(0, 1)) / np.abs(h_lin).max(axis=(0, 1))
     assert np.all(rel < 2e-3), rel
+
+
+def test_given_srm_wind_when_simulated_then_rms_equals_the_discrete_fd_of_the_target():
+    # The SRM (Shinozuka-Deodatis, double indexing) instead of the AR model: its ensemble
+    # spectrum is the target sampled at lines of spacing Δf = 1/(MΔt) = 0.0049 Hz, staggered
+    # by Δf/32 between columns. Against the scheme-exact response to the smooth target on
+    # [0, f_N] the line sum errs by far less than the MC error (the narrowest resonance, the
+    # first vertical mode, has a half-width ζf ≈ 0.005 Hz ≈ Δf). So the TD RMS must agree with
+    # it within 3 SE (6 comparisons), which cross-checks the AR path through a generator that
+    # shares nothing with it but the target spectra.
+    modal = qz.small_model()
+    field = WindField.qingzhou(U_THESIS).with_points(modal.coordinates)
+    probe = _sim(modal, U_THESIS, "rational")
+    needed = probe.burn_in + 512 + 1
+    wind = WindSimulator.from_field(field, 0.1, method="srm", n_t=needed)
+    sim = _sim(modal, U_THESIS, "rational", wind=wind)
+    assert sim.burn_in == probe.burn_in
+    res = sim.run(128, 512, batch=64, seed=14, psd_segment=0, n_histories=0)
+    pts = _station_points(sim)
+    _assert_within_3_se(res, sim.frequency_domain("discrete").rms(points=pts), pts, "SRM")
 
 
 def _interpolated_force_reference(sim, n_f=4096, top=40.0):

@@ -153,6 +153,16 @@ def test_given_srm_when_frequency_step_refined_then_variance_converges_to_target
     assert err[1] < 1e-3 and err[0] / err[1] > 10
 
 
+def test_given_srm_when_spectrum_then_it_is_the_target_on_the_nyquist_band():
+    # The smooth target the SRM lines sample is what frequency-domain references integrate.
+    wind = small_field(3)
+    g = SRMGenerator.from_field(wind, "u", DT, 256)
+    f = np.array([0.0, 0.3, 0.5 / DT])
+    np.testing.assert_allclose(g.spectrum(f), wind.cross_spectrum("u", f), rtol=1e-14)
+    with pytest.raises(ConfigurationError, match="f_N"):
+        g.spectrum([0.6 / DT])
+
+
 def test_given_srm_when_seeded_then_realisations_independent_of_batch():
     g = SRMGenerator.from_field(small_field(3), "w", DT, 128)
     a = g.simulate(5, 128, seed=9)

@@ -954,7 +954,7 @@ class BuffetingSimulation:
         [0, f_N]. For an AR model S_c = 2Δt A⁻¹ L_N L_Nᵀ A^{-H}, A(f) = I - Σ_k Ψ_k e^{-i2πfkΔt},
         evaluated here as 2Δt Z Zᴴ with Z = G_c A⁻¹ L_N (one solve with n_modes right-hand sides
         per frequency instead of forming the n_pts × n_pts S_c). Other generators need a
-        ``spectrum(f)`` method.
+        ``spectrum(f)`` method (the SRM's target, which its lines sample).
 
         Parameters
         ----------
@@ -988,8 +988,10 @@ class BuffetingSimulation:
                     s_b = 2.0 * gen.dt * (zt.transpose(1, 2) @ zt.conj())
                     out[s0 : s0 + blk] += s_b.numpy()
             elif hasattr(gen, "spectrum"):
-                s_c = np.asarray(gen.spectrum(f))
-                out += g @ s_c @ g.T
+                blk = max(1, (1 << 24) // (8 * n_pts * n_pts))  # 16 MB of cross-spectra at once
+                for s0 in range(0, f.size, blk):
+                    s_c = np.asarray(gen.spectrum(f[s0 : s0 + blk]))
+                    out[s0 : s0 + blk] += g @ s_c @ g.T
             else:
                 raise ConfigurationError(
                     expected_given(

@@ -36,7 +36,7 @@ processes", J. Eng. Mech. 122 (1996) 778–787.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -86,6 +86,8 @@ class SRMGenerator:
         Whether every factor is lower-triangular (lets the double sum skip j < m).
     component : str
         Component name (part of the phase seed).
+    cross_spectrum : callable or None
+        The one-sided target S(f) that was factorised, kept for :meth:`spectrum`.
     """
 
     dt: float
@@ -94,6 +96,24 @@ class SRMGenerator:
     indexing: str
     triangular: bool
     component: str = ""
+    cross_spectrum: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
+
+    def spectrum(self, f) -> np.ndarray:
+        """One-sided target cross-spectrum at f [Hz] in [0, f_N], shape (n_f, n_pts, n_pts).
+
+        The generator's ensemble spectrum is this target sampled at its frequencies f_ml (lines
+        of spacing Δf, staggered by Δf/n between columns for "double" indexing), with nothing
+        above f_N: the smooth target is what frequency-domain references integrate.
+        """
+        if self.cross_spectrum is None:
+            raise ConfigurationError(
+                expected_given("SRMGenerator.cross_spectrum", "the target it was built from", None)
+            )
+        f = np.atleast_1d(np.asarray(f, dtype=float))
+        f_n = 0.5 / self.dt
+        if np.any(f < 0) or np.any(f > f_n * (1 + 1e-12)):
+            raise ConfigurationError(expected_given("f [Hz]", f"values in [0, f_N = {f_n}]", f))
+        return np.asarray(self.cross_spectrum(f), dtype=float)
 
     @property
     def n_pts(self) -> int:
@@ -187,6 +207,7 @@ class SRMGenerator:
             indexing=indexing,
             triangular=bool(triangular),
             component=component,
+            cross_spectrum=cross_spectrum,
         )
 
     @classmethod
