@@ -17,7 +17,10 @@ dt: 0.1                   # [s] time step of the wind (and of the output)
 # Shinozuka-Deodatis with the FFT: a cross-check; it synthesises whole records, so memory grows
 # with mc.n_t x mc.batch, and the ar_* keys below are unused)
 method: ar
-srm_indexing: double      # "double" (Deodatis, ergodic samples) or "single"
+# SRM frequency indexing: "single" (one frequency set for all columns: exact ensemble statistics,
+# which is what the Monte Carlo estimates; builds in seconds) or "double" (Deodatis: every single
+# record ergodic, but 87x the factorisations: about 2 min to build and 7x slower to run here)
+srm_indexing: single
 # AR order: "fidelity" (smallest p with S_AR within +-10 % of the target over 0.05-1 Hz and the
 # neighbouring coherence within +-0.05; ERRATA 16), "aic" (the thesis's criterion), or an integer.
 ar_order: fidelity
