@@ -255,13 +255,58 @@ class _SigmaSpectrum:
     z0: float
     z_d: float = 0.0
     _intensity_factor: ClassVar[float] = 1.0  # I = factor / ln((z − z_d)/z0)
+    _label: ClassVar[str] = ""  # name in error messages
 
     def __post_init__(self) -> None:
         positive("z0 [m] roughness length", self.z0)
 
+    @classmethod
+    def from_profile(cls, profile, **options):
+        """Build from a mean profile with a roughness length (z0 and z_d from the profile)."""
+        z0, z_d, _ = _profile_z0(profile, cls._label)
+        return cls(z0=z0, z_d=z_d, **options)
+
     def sigma2(self, z: np.ndarray, U: np.ndarray) -> np.ndarray:
         """[m²/s²] σ² = (I U)², broadcast shape of ``z`` and ``U``."""
         return (self._intensity_factor * U / _log_ratio(z, self.z0, self.z_d)) ** 2
+
+    @staticmethod
+    def normalised_variance() -> float:
+        """∫ S df / σ² in closed form (1 unless a subclass says otherwise)."""
+        return 1.0
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] the integral of the spectrum, σ² · :meth:`normalised_variance`, (n_pts,)."""
+        _, z, U = _args(np.zeros(1), z, U)
+        return self.sigma2(z, U)[0] * self.normalised_variance()
+
+
+@dataclass(frozen=True)
+class _UStarSpectrum:
+    """Common parts of spectra normalised by u*² = (κ U / ln((z − z_d)/z0))²."""
+
+    z0: float
+    z_d: float = 0.0
+    kappa: float = KAPPA
+    _label: ClassVar[str] = ""  # name in error messages
+
+    def __post_init__(self) -> None:
+        positive("z0 [m] roughness length", self.z0)
+
+    @classmethod
+    def from_profile(cls, profile, **options):
+        """Build from a mean profile with a roughness length (z0, z_d and κ from the profile)."""
+        z0, z_d, kappa = _profile_z0(profile, cls._label)
+        return cls(z0=z0, z_d=z_d, kappa=kappa, **options)
+
+    def u_star2(self, z: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """[m²/s²] u*² at each point."""
+        return (self.kappa * U / _log_ratio(z, self.z0, self.z_d)) ** 2
+
+    def variance(self, z, U) -> np.ndarray:
+        """[m²/s²] σ_w² = u*² · :meth:`normalised_variance` at each point, shape (n_pts,)."""
+        _, z, U = _args(np.zeros(1), z, U)
+        return self.u_star2(z, U)[0] * self.normalised_variance()
 
 
 @ALONG_WIND_SPECTRA.register("kaimal")
@@ -287,27 +332,18 @@ class Kaimal(_SigmaSpectrum):
     l: float = 152.4
     epsilon: float = 0.2
     component: ClassVar[str] = "u"
+    _label: ClassVar[str] = "Kaimal"  # integrates to σ_u² exactly (6.868·1.5/10.302 = 1)
 
     def __post_init__(self) -> None:
         super().__post_init__()
         positive("l [m] Kaimal length scale", self.l)
         nonnegative("epsilon [-]", self.epsilon)
 
-    @classmethod
-    def from_profile(cls, profile, **options):
-        z0, z_d, _ = _profile_z0(profile, "Kaimal")
-        return cls(z0=z0, z_d=z_d, **options)
-
     def __call__(self, f, z, U) -> np.ndarray:
         f, z, U = _args(f, z, U)
         L = self.l * (z / 10.0) ** self.epsilon
         x = f * L / U
         return self.sigma2(z, U) * (L / U) * 6.868 / (1.0 + 10.302 * x) ** (5.0 / 3.0)
-
-    def variance(self, z, U) -> np.ndarray:
-        """[m²/s²] σ_u² (the form integrates to 6.868·1.5/10.302 = 1 exactly), shape (n_pts,)."""
-        _, z, U = _args(np.zeros(1), z, U)
-        return self.sigma2(z, U)[0]
 
 
 @ALONG_WIND_SPECTRA.register("eurocode", "en1991")
@@ -330,22 +366,13 @@ class Eurocode(_SigmaSpectrum):
 
     z_min: float = 1.0
     component: ClassVar[str] = "u"
-
-    @classmethod
-    def from_profile(cls, profile, **options):
-        z0, z_d, _ = _profile_z0(profile, "Eurocode")
-        return cls(z0=z0, z_d=z_d, **options)
+    _label: ClassVar[str] = "Eurocode"  # integrates to σ_u² exactly (6.8·1.5/10.2 = 1)
 
     def __call__(self, f, z, U) -> np.ndarray:
         f, z, U = _args(f, z, U)
         L = eurocode_length_scale(z, self.z0, z_min=self.z_min)
         x = f * L / U
         return self.sigma2(z, U) * (L / U) * 6.8 / (1.0 + 10.2 * x) ** (5.0 / 3.0)
-
-    def variance(self, z, U) -> np.ndarray:
-        """[m²/s²] σ_u² (6.8·1.5/10.2 = 1 exactly), shape (n_pts,)."""
-        _, z, U = _args(np.zeros(1), z, U)
-        return self.sigma2(z, U)[0]
 
 
 def _length_scale(spec, z: np.ndarray, z0: float, z_min: float, divisor: float) -> np.ndarray:
@@ -385,12 +412,8 @@ class VonKarman(_SigmaSpectrum):
     length_scale: float | Callable[[np.ndarray], np.ndarray] | None = None
     z_min: float = 1.0
     component: ClassVar[str] = "u"
+    _label: ClassVar[str] = "von Kármán"
     _a: ClassVar[float] = 70.8
-
-    @classmethod
-    def from_profile(cls, profile, **options):
-        z0, z_d, _ = _profile_z0(profile, "von Kármán")
-        return cls(z0=z0, z_d=z_d, **options)
 
     def _L(self, z: np.ndarray) -> np.ndarray:
         return _length_scale(self.length_scale, z, self.z0, self.z_min, 1.0)
@@ -407,11 +430,6 @@ class VonKarman(_SigmaSpectrum):
         a = cls._a
         return 4.0 * np.sqrt(np.pi) / 2 * special.gamma(1 / 3) / special.gamma(5 / 6) / np.sqrt(a)
 
-    def variance(self, z, U) -> np.ndarray:
-        """[m²/s²] the integral of the spectrum, shape (n_pts,)."""
-        _, z, U = _args(np.zeros(1), z, U)
-        return self.sigma2(z, U)[0] * self.normalised_variance()
-
 
 # --------------------------------------------------------------------------------------------
 # Vertical spectra
@@ -420,7 +438,7 @@ class VonKarman(_SigmaSpectrum):
 
 @VERTICAL_SPECTRA.register("lumley_panofsky", "panofsky")
 @dataclass(frozen=True)
-class LumleyPanofsky:
+class LumleyPanofsky(_UStarSpectrum):
     """Lumley–Panofsky vertical spectrum (ERRATA 2), the thesis's (3.23)/(6.2) as intended.
 
     f S_w(f) / u*² = 3.36 x / (1 + 10 x^(5/3)),  x = f z / U,  u* = κ U / ln((z − z_d)/z0),
@@ -441,14 +459,12 @@ class LumleyPanofsky:
         Which form (default the Lumley–Panofsky one).
     """
 
-    z0: float
-    z_d: float = 0.0
-    kappa: float = KAPPA
     form: str = "lumley_panofsky"
     component: ClassVar[str] = "w"
+    _label: ClassVar[str] = "Lumley–Panofsky"
 
     def __post_init__(self) -> None:
-        positive("z0 [m] roughness length", self.z0)
+        super().__post_init__()
         if self.form not in ("lumley_panofsky", "printed"):
             raise ConfigurationError(
                 expected_given("form", "'lumley_panofsky' or 'printed'", self.form)
@@ -457,14 +473,10 @@ class LumleyPanofsky:
     @classmethod
     def from_profile(cls, profile, *, H0: float | None = None, **options):
         """Build from a profile; ``H0`` [m] sets z_d = H0 − z0/κ as in (3.23)."""
-        z0, z_d, kappa = _profile_z0(profile, "Lumley–Panofsky")
+        z0, z_d, kappa = _profile_z0(profile, cls._label)
         if H0 is not None:
             z_d = float(H0) - z0 / kappa
         return cls(z0=z0, z_d=z_d, kappa=kappa, **options)
-
-    def u_star2(self, z: np.ndarray, U: np.ndarray) -> np.ndarray:
-        """[m²/s²] u*² at each point."""
-        return (self.kappa * U / _log_ratio(z, self.z0, self.z_d)) ** 2
 
     def __call__(self, f, z, U) -> np.ndarray:
         f, z, U = _args(f, z, U)
@@ -481,11 +493,6 @@ class LumleyPanofsky:
             return 3.36 / 10.0 * 1.5
         return 3.36 * _integral_rational_power(10.0, 5.0 / 3.0)
 
-    def variance(self, z, U) -> np.ndarray:
-        """[m²/s²] σ_w² at each point, shape (n_pts,)."""
-        _, z, U = _args(np.zeros(1), z, U)
-        return self.u_star2(z, U)[0] * self.normalised_variance()
-
 
 @VERTICAL_SPECTRA.register("panofsky_printed")
 @dataclass(frozen=True)
@@ -501,7 +508,7 @@ class PanofskyPrinted(LumleyPanofsky):
 
 @VERTICAL_SPECTRA.register("kaimal")
 @dataclass(frozen=True)
-class KaimalVertical:
+class KaimalVertical(_UStarSpectrum):
     """Kaimal's vertical spectrum (1972): f S_w / u*² = 2.0 x / (1 + 5.3 x^(5/3)), x = f z / U.
 
     It integrates to ≈ 1.457 u*² (σ_w ≈ 1.21 u*).
@@ -516,22 +523,8 @@ class KaimalVertical:
         [-] von Kármán's constant.
     """
 
-    z0: float
-    z_d: float = 0.0
-    kappa: float = KAPPA
     component: ClassVar[str] = "w"
-
-    def __post_init__(self) -> None:
-        positive("z0 [m] roughness length", self.z0)
-
-    @classmethod
-    def from_profile(cls, profile, **options):
-        z0, z_d, kappa = _profile_z0(profile, "Kaimal (vertical)")
-        return cls(z0=z0, z_d=z_d, kappa=kappa, **options)
-
-    def u_star2(self, z: np.ndarray, U: np.ndarray) -> np.ndarray:
-        """[m²/s²] u*² at each point."""
-        return (self.kappa * U / _log_ratio(z, self.z0, self.z_d)) ** 2
+    _label: ClassVar[str] = "Kaimal (vertical)"
 
     def __call__(self, f, z, U) -> np.ndarray:
         f, z, U = _args(f, z, U)
@@ -542,11 +535,6 @@ class KaimalVertical:
     def normalised_variance() -> float:
         """σ_w² / u*² in closed form (≈ 1.457)."""
         return 2.0 * _integral_rational_power(5.3, 5.0 / 3.0)
-
-    def variance(self, z, U) -> np.ndarray:
-        """[m²/s²] σ_w² at each point, shape (n_pts,)."""
-        _, z, U = _args(np.zeros(1), z, U)
-        return self.u_star2(z, U)[0] * self.normalised_variance()
 
 
 @VERTICAL_SPECTRA.register("von_karman", "vonkarman")
@@ -573,12 +561,8 @@ class VonKarmanVertical(_SigmaSpectrum):
     length_scale: float | Callable[[np.ndarray], np.ndarray] | None = None
     z_min: float = 1.0
     component: ClassVar[str] = "w"
+    _label: ClassVar[str] = "von Kármán (vertical)"
     _intensity_factor: ClassVar[float] = 0.55
-
-    @classmethod
-    def from_profile(cls, profile, **options):
-        z0, z_d, _ = _profile_z0(profile, "von Kármán (vertical)")
-        return cls(z0=z0, z_d=z_d, **options)
 
     def __call__(self, f, z, U) -> np.ndarray:
         f, z, U = _args(f, z, U)
@@ -605,11 +589,6 @@ class VonKarmanVertical(_SigmaSpectrum):
             * (g(nu - 0.5) / np.sqrt(b) + a / 2 * g(nu - 1.5) / b**1.5)
             / g(nu)
         )
-
-    def variance(self, z, U) -> np.ndarray:
-        """[m²/s²] the integral of the spectrum, shape (n_pts,)."""
-        _, z, U = _args(np.zeros(1), z, U)
-        return self.sigma2(z, U)[0] * self.normalised_variance()
 
 
 # --------------------------------------------------------------------------------------------
