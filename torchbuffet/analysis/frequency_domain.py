@@ -955,6 +955,7 @@ class BuffetingResponse:
 # ---------------------------------------------------------------------------------------------
 # driver
 # ---------------------------------------------------------------------------------------------
+@_summarised_extrapolation("buffeting_response")
 def buffeting_response(
     structure: Any,
     load: Callable[[np.ndarray], np.ndarray],
@@ -1016,36 +1017,6 @@ def buffeting_response(
         If the coupled system is unstable at this speed (flutter or divergence): a stationary
         response does not exist.
     """
-    with _summarised_extrapolation("buffeting_response"):
-        return _buffeting_response(
-            structure,
-            load,
-            self_excited=self_excited,
-            band=band,
-            rtol=rtol,
-            n_gauss=n_gauss,
-            peaks=peaks,
-            background=background,
-            max_nodes=max_nodes,
-            backend=backend,
-            dtype=dtype,
-        )
-
-
-def _buffeting_response(
-    structure: Any,
-    load: Callable[[np.ndarray], np.ndarray],
-    *,
-    self_excited: Any = None,
-    band: tuple[float, float] | None = None,
-    rtol: float = 1e-4,
-    n_gauss: int = 6,
-    peaks: Sequence[tuple[float, float]] | np.ndarray | None = None,
-    background: bool = True,
-    max_nodes: int = 100_000,
-    backend: str = "numpy",
-    dtype=np.float64,
-) -> BuffetingResponse:
     cd = _complex_dtype(dtype)
     rd = np.float32 if cd == np.complex64 else np.float64
     m, c, k = _structural_matrices(structure)
