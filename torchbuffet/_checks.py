@@ -46,6 +46,15 @@ def finite_array(what: str, value, *, dtype=float, ndim: int | None = None) -> n
     return arr
 
 
+def nyquist_frequencies(f, dt: float) -> np.ndarray:
+    """``f`` [Hz] as a 1-D array of finite values in [0, f_N], f_N = 1/(2 dt) (dt [s] > 0)."""
+    f = finite_array("f [Hz]", f, ndim=1)
+    f_n = 0.5 / positive("dt [s]", dt)
+    if np.any(f < 0) or np.any(f > f_n * (1 + 1e-12)):
+        raise ConfigurationError(expected_given("f [Hz]", f"values in [0, f_N = {f_n}]", f))
+    return f
+
+
 def check_shape(what: str, value, shape: Sequence[int | None]) -> None:
     """Check ``value.shape`` against ``shape``, where ``None`` matches any length."""
     got = tuple(getattr(value, "shape", np.shape(value)))

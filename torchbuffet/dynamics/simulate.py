@@ -108,7 +108,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from .._checks import nonnegative, positive, positive_int
+from .._checks import nonnegative, nyquist_frequencies, positive, positive_int
 from ..aero.buffeting import (
     SearsFilter,
     modal_buffeting_matrices,
@@ -961,10 +961,7 @@ class BuffetingSimulation:
         f : array_like
             [Hz] frequencies in [0, f_N], shape (n_f,).
         """
-        f = np.atleast_1d(np.asarray(f, dtype=float))
-        f_n = 0.5 / self.dt_wind
-        if np.any(f < 0) or np.any(f > f_n * (1 + 1e-12)):
-            raise ConfigurationError(expected_given("f [Hz]", f"values in [0, f_N = {f_n}]", f))
+        f = nyquist_frequencies(np.atleast_1d(f), self.dt_wind)
         n, n_pts = self.modal.n_modes, self.modal.n_pts
         out = np.zeros((f.size, n, n), dtype=complex)
         for comp, g in (("u", self._g_u_np), ("w", self._g_w_np)):

@@ -66,7 +66,7 @@ import torch
 from scipy import linalg
 from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 
-from .._checks import finite_array, nonnegative, positive, positive_int
+from .._checks import finite_array, nonnegative, nyquist_frequencies, positive, positive_int
 from .._checks import frozen as _frozen
 from ..errors import (
     ConfigurationError,
@@ -674,11 +674,7 @@ class ARModel:
     # ---------------------------------------------------------------------------- spectra
 
     def _check_f(self, f) -> np.ndarray:
-        f = finite_array("f [Hz]", f, ndim=1)
-        f_n = 0.5 / self.dt
-        if np.any(f < 0) or np.any(f > f_n * (1 + 1e-12)):
-            raise ConfigurationError(expected_given("f [Hz]", f"values in [0, f_N = {f_n}]", f))
-        return f
+        return nyquist_frequencies(f, self.dt)
 
     def _denominator(self, f) -> torch.Tensor:
         """I − Σ_k Ψ_k e^{−i2πfkΔt}, complex128 (n_f, n, n) (torch: see the note in _whittle)."""

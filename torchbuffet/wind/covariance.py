@@ -50,7 +50,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy import special
 
-from .._checks import finite_array, positive, positive_int
+from .._checks import finite_array, nyquist_frequencies, positive, positive_int
 from ..errors import ConfigurationError, expected_given
 
 __all__ = [
@@ -211,10 +211,8 @@ def folded_spectrum(
     numpy.ndarray
         [m²/s²/Hz] shape (n_f, ...).
     """
-    f = finite_array("f [Hz]", f, ndim=1)
-    f_n = 0.5 / positive("dt [s]", dt)
-    if np.any(f < 0) or np.any(f > f_n * (1 + 1e-12)):
-        raise ConfigurationError(expected_given("f [Hz]", f"values in [0, f_N = {f_n}]", f))
+    f = nyquist_frequencies(f, dt)
+    f_n = 0.5 / dt
     total = np.asarray(spectrum(f), dtype=float).copy()
     for k in range(1, n_aliases + 1):
         total += spectrum(2 * k * f_n + f)
@@ -247,10 +245,8 @@ def target_spectrum(
         [m²/s²/Hz] shape (n_f, ...).
     """
     F, mode = resolve_upper_limit(f_max, dt)
-    f = finite_array("f [Hz]", f, ndim=1)
+    f = nyquist_frequencies(f, dt)
     f_n = 0.5 / dt
-    if np.any(f < 0) or np.any(f > f_n * (1 + 1e-12)):
-        raise ConfigurationError(expected_given("f [Hz]", f"values in [0, f_N = {f_n}]", f))
     if mode == "nyquist":
         return np.asarray(spectrum(f), dtype=float)
     if mode == "folded":

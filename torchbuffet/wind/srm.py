@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from .._checks import positive, positive_int
+from .._checks import nyquist_frequencies, positive, positive_int
 from ..errors import ConfigurationError, expected_given
 from .ar import _check_dtype, _index, component_key
 
@@ -109,10 +109,7 @@ class SRMGenerator:
             raise ConfigurationError(
                 expected_given("SRMGenerator.cross_spectrum", "the target it was built from", None)
             )
-        f = np.atleast_1d(np.asarray(f, dtype=float))
-        f_n = 0.5 / self.dt
-        if np.any(f < 0) or np.any(f > f_n * (1 + 1e-12)):
-            raise ConfigurationError(expected_given("f [Hz]", f"values in [0, f_N = {f_n}]", f))
+        f = nyquist_frequencies(np.atleast_1d(f), self.dt)
         return np.asarray(self.cross_spectrum(f), dtype=float)
 
     @property
