@@ -64,7 +64,6 @@ from torchbuffet.aero.rational import fit_rational
 from torchbuffet.aero.section import SectionAero
 from torchbuffet.aero.self_excited import build_self_excited
 from torchbuffet.analysis.frequency_domain import (
-    TabulatedModalLoad,
     buffeting_response,
     wind_buffeting_load,
 )
@@ -116,29 +115,6 @@ def scaled_wind(sim: WindSimulator, factor: float) -> WindSimulator:
 def operator(name: str, modal, U: float, rfa):
     opts = {"rfa": rfa} if name == "rational" else {}
     return build_self_excited(name, modal, SectionAero.qingzhou(), U, **opts)
-
-
-def interpolated_reference(sim: BuffetingSimulation, f, s_f, top: float = 10.0):
-    """Continuous RMS for the linearly interpolated sampled force (the substeps → ∞ limit).
-
-    Its spectrum is sinc⁴(fΔt) S_f(f folded into [0, f_N]); the first image band up to 2 f_N is
-    kept (sinc⁴ vanishes at 1/Δt and is below 2e-3 beyond, where |H|² of the structure is
-    negligible as well).
-    """
-    f_n = 0.5 / sim.dt_wind
-    n_f = f.size - 1
-    ff = np.linspace(0.0, top, round(top / f_n) * n_f + 1)
-    fold = np.abs((ff + f_n) % (2 * f_n) - f_n)
-    j = np.clip(np.searchsorted(f, fold) - 1, 0, n_f - 1)
-    t = ((fold - f[j]) / (f[1] - f[0]))[:, None, None]
-    s = (s_f[j] * (1 - t) + s_f[j + 1] * t) * (np.sinc(ff * sim.dt_wind) ** 4)[:, None, None]
-    return buffeting_response(
-        sim.modal,
-        TabulatedModalLoad(ff, s),
-        self_excited=sim._linear_operator,
-        band=(0.0, top),
-        rtol=1e-6,
-    )
 
 
 def paired_rms_ratio(a, b, point: int, comp: int) -> tuple[float, float]:
@@ -262,7 +238,7 @@ def main(argv=None) -> dict:
         for name in MODELS
     }
     n_f = max(s.default_n_f() for s in sims.values())
-    f, s_f = sims["none"].load_spectrum_grid(n_f)
+    _, s_f = sims["none"].load_spectrum_grid(n_f)
     out["settings"]["fd_grid_intervals"] = n_f
     u42, disc_split, results, fds = {}, {}, {}, {}
     for name, sim in sims.items():
@@ -284,7 +260,10 @@ def main(argv=None) -> dict:
             modal, section, wind, U, self_excited=operator(name, modal, U, rfa), substeps=2
         )
         disc2 = sim2.frequency_domain("discrete", n_f=n_f, load_spectrum=s_f)
-        interp = interpolated_reference(sim, f, s_f)
+        # the substeps -> ∞ limit; 10 Hz keeps the table small (sinc⁴ < 2e-3 and |H|² negligible)
+        interp = sim.frequency_domain(
+            "interpolated", n_f=n_f, load_spectrum=s_f, rtol=1e-6, f_max=10.0
+        )
         split = {}
         for st, i in sim.stations.items():
             c, d1 = cont.rms(points=[i])[0], disc.rms(points=[i])[0]

@@ -24,7 +24,6 @@ import torch
 
 from torchbuffet.aero.section import SectionAero
 from torchbuffet.aero.self_excited import build_self_excited
-from torchbuffet.analysis.frequency_domain import TabulatedModalLoad, buffeting_response
 from torchbuffet.dynamics.simulate import BuffetingResult, BuffetingSimulation
 from torchbuffet.errors import AeroelasticInstabilityError
 from torchbuffet.structure.bridges.qingzhou import qingzhou_modal_model
@@ -177,28 +176,6 @@ def test_given_srm_wind_when_simulated_then_rms_equals_the_discrete_fd_of_the_ta
     _assert_within_3_se(res, sim.frequency_domain("discrete").rms(points=pts), pts, "SRM")
 
 
-def _interpolated_force_reference(sim, n_f=4096, top=40.0):
-    """Continuous-time RMS for the linearly interpolated sampled force (the substeps → ∞ limit).
-
-    The force between wind samples is f(t) = Σ_i f_i Λ(t/Δt - i) (Λ the hat function), whose
-    one-sided spectrum is sinc⁴(fΔt) S_f(f folded into [0, f_N]) (the discrete spectrum is
-    periodic and even); above 40 Hz sinc⁴ < 3e-6 and the structure's |H|² ~ f⁻⁴.
-    """
-    dt = sim.dt_wind
-    f_n = 0.5 / dt
-    grid = np.linspace(0.0, f_n, n_f + 1)
-    s_f = sim.modal_load_spectrum(grid)
-    f = np.linspace(0.0, top, round(top / f_n) * n_f + 1)
-    fold = np.abs((f + f_n) % (2 * f_n) - f_n)
-    j = np.clip(np.searchsorted(grid, fold) - 1, 0, n_f - 1)
-    t = ((fold - grid[j]) / (grid[1] - grid[0]))[:, None, None]
-    s = (s_f[j] * (1 - t) + s_f[j + 1] * t) * (np.sinc(f * dt) ** 4)[:, None, None]
-    load = TabulatedModalLoad(f, s)
-    return buffeting_response(
-        sim.modal, load, self_excited=sim._linear_operator, band=(0.0, top), rtol=1e-7
-    )
-
-
 def test_given_substeps_when_refined_then_discrete_fd_converges_at_second_order():
     # The scheme is the trapezoidal rule (second order) applied to the linearly interpolated
     # force, so the discrete RMS approaches the continuous response to that force as
@@ -211,7 +188,7 @@ def test_given_substeps_when_refined_then_discrete_fd_converges_at_second_order(
     for s in (1, 2, 4):
         sim = _sim(modal, U_THESIS, "rational", substeps=s)
         if ref is None:
-            ref = _interpolated_force_reference(sim)
+            ref = sim.frequency_domain("interpolated", n_f=4096, rtol=1e-7)
         pts = _station_points(sim)
         fd = sim.frequency_domain("discrete", n_f=4096)
         errors.append(np.abs(fd.rms(points=pts) / ref.rms(points=pts) - 1))

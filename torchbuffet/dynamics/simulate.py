@@ -1054,25 +1054,34 @@ class BuffetingSimulation:
         n_f: int | None = None,
         rtol: float = 1e-5,
         load_spectrum: np.ndarray | None = None,
+        f_max: float | None = None,
     ):
         """Frequency-domain solution of this simulation's linear(ised) model.
 
         Parameters
         ----------
-        kind : {"discrete", "continuous"}
+        kind : {"discrete", "continuous", "interpolated"}
             ``"discrete"``: the exact stationary response of the time-stepping scheme (what the
             time-domain statistics estimate); ``"continuous"``: the continuous-time solution with
-            the same load spectrum on [0, f_N] (module docstring).
+            the same load spectrum on [0, f_N] (module docstring); ``"interpolated"``: the
+            continuous-time response to the force interpolated linearly between the wind
+            samples, the limit of ``substeps`` → ∞. That force is Σ_i f_i Λ(t/Δt - i) (Λ the
+            hat function), whose one-sided spectrum is sinc⁴(fΔt) S_f(f folded into [0, f_N])
+            (the sampled spectrum is periodic and even), integrated up to ``f_max``.
         n_f : int, optional
             Intervals of the uniform grid on [0, f_N] (default :meth:`default_n_f`). For
-            ``"continuous"`` the load spectrum is tabulated on this grid and interpolated
-            linearly between nodes.
+            ``"continuous"`` and ``"interpolated"`` the load spectrum is tabulated on this grid
+            and interpolated linearly between nodes.
         rtol : float, optional
-            Quadrature tolerance of the continuous solution.
+            Quadrature tolerance of the continuous and interpolated solutions.
         load_spectrum : numpy.ndarray, optional
             :meth:`modal_load_spectrum` on the grid f_k = k f_N / n_f, shape
             (n_f + 1, n_modes, n_modes), when already computed (it depends on the modes, the
             section, the wind and U, not on the self-excited model): saves its evaluation.
+        f_max : float, optional
+            [Hz] upper limit of the ``"interpolated"`` solution (default 8 f_N, 40 Hz at
+            Δt = 0.1 s, where sinc⁴ < 3e-6 and the structure's |H|² falls like f⁻⁴). The
+            tabulated spectrum has f_max / f_N · n_f intervals.
 
         Returns
         -------
@@ -1088,8 +1097,9 @@ class BuffetingSimulation:
             buffeting_response,
         )
 
-        if kind not in ("discrete", "continuous"):
-            raise UnknownNameError("frequency-domain kind", kind, ("discrete", "continuous"))
+        kinds = ("discrete", "continuous", "interpolated")
+        if kind not in kinds:
+            raise UnknownNameError("frequency-domain kind", kind, kinds)
         n_f = self.default_n_f() if n_f is None else positive_int("n_f", n_f)
         if n_f % 2:
             raise ConfigurationError(expected_given("n_f", "an even number of intervals", n_f))
@@ -1104,7 +1114,26 @@ class BuffetingSimulation:
                 raise ShapeError(
                     expected_given("load_spectrum", f"shape ({n_f + 1}, {n}, {n})", s_f)
                 )
-        s_f = s_f * self.admittance_gain(f, kind)[:, None, None]
+        # The filter runs on the samples, so the interpolated force carries its discrete gain.
+        gain_kind = "continuous" if kind == "continuous" else "discrete"
+        s_f = s_f * self.admittance_gain(f, gain_kind)[:, None, None]
+        if kind == "interpolated":
+            f_n = float(f[-1])
+            top = 8 * f_n if f_max is None else positive("f_max [Hz]", f_max)
+            ff = np.linspace(0.0, top, max(1, round(top / f_n)) * n_f + 1)
+            fold = np.abs((ff + f_n) % (2 * f_n) - f_n)
+            j = np.clip(np.searchsorted(f, fold) - 1, 0, n_f - 1)
+            t = ((fold - f[j]) / (f[1] - f[0]))[:, None, None]
+            s_i = (s_f[j] * (1 - t) + s_f[j + 1] * t) * (np.sinc(ff * self.dt_wind) ** 4)[
+                :, None, None
+            ]
+            return buffeting_response(
+                self.modal,
+                TabulatedModalLoad(ff, s_i),
+                self_excited=op,
+                band=(0.0, top),
+                rtol=rtol,
+            )
         if kind == "continuous":
             return buffeting_response(
                 self.modal,
