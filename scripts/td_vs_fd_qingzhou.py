@@ -50,7 +50,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import time
@@ -80,36 +79,12 @@ THESIS_RATIO_CASE2_CASE1 = 0.93
 
 def subsample(full: ModalModel, step: int = 3) -> ModalModel:
     """Every ``step``-th load point (plus mid- and quarter-span and the last one)."""
-    idx = sorted(set(range(0, full.n_pts, step)) | {32, 43, full.n_pts - 1})
-    return ModalModel(
-        frequencies=full.frequencies,
-        damping_ratios=full.damping_ratios,
-        shapes=full.shapes[idx],
-        coordinates=full.coordinates[idx],
-        rotations=None if full.rotations is None else full.rotations[idx],
-        mode_types=full.mode_types,
-        name=f"{full.name} (every {step}th point)",
-        metadata=dict(full.metadata),
-    )
+    return full.select_points(sorted(set(range(0, full.n_pts, step)) | {32, 43, full.n_pts - 1}))
 
 
 def wind_for(modal: ModalModel, U: float, order) -> WindSimulator:
     field = WindField.qingzhou(U).with_points(modal.coordinates)
     return WindSimulator.from_field(field, DT, order=order)
-
-
-def scaled_wind(sim: WindSimulator, factor: float) -> WindSimulator:
-    """The same AR generators with the turbulence scaled by ``factor`` (same noise)."""
-    gens = {
-        c: dataclasses.replace(
-            g,
-            R_N=np.asarray(g.R_N) * factor**2,
-            L_N=np.asarray(g.L_N) * factor,
-            covariances=np.asarray(g.covariances) * factor**2,
-        )
-        for c, g in sim.generators.items()
-    }
-    return WindSimulator(generators=gens, mean_speed=sim.mean_speed, dt=sim.dt)
 
 
 def operator(name: str, modal, U: float, rfa):
@@ -413,7 +388,7 @@ def main(argv=None) -> dict:
     nl0 = build_self_excited("quasi_steady_nonlinear", modal, section, U, include_mean=False)
     n_small = min(n_t, 512)
     small = BuffetingSimulation(
-        modal, section, scaled_wind(wind, eps), U, self_excited=nl0, burn_in=100
+        modal, section, wind.scaled(eps), U, self_excited=nl0, burn_in=100
     ).run(2, n_small, batch=2, seed=args.seed, psd_segment=0)
     lin_small = BuffetingSimulation(modal, section, wind, U, self_excited=lin_op, burn_in=100).run(
         2, n_small, batch=2, seed=args.seed, psd_segment=0

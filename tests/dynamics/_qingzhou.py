@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import dataclasses
 import functools
-
-import numpy as np
 
 from torchbuffet.aero.flutter_derivatives import qingzhou_flutter_derivatives
 from torchbuffet.aero.rational import fit_rational
@@ -26,20 +23,11 @@ def full_model(n_modes: int = 30) -> ModalModel:
 def subsample(full: ModalModel, step: int = 3) -> ModalModel:
     """Every ``step``-th load point of ``full`` (plus mid- and quarter-span and the last point).
 
-    A bridge model in its own right (tributary lengths from the kept x): fewer wind points make
-    the AR streams and the load spectra cheap, while the modes and the damping are kept.
+    Fewer wind points make the AR streams and the load spectra cheap, while the modes and the
+    damping are kept.
     """
-    idx = sorted(set(range(0, full.n_pts, step)) | {MID, QUARTER, full.n_pts - 1})
-    return ModalModel(
-        frequencies=full.frequencies,
-        damping_ratios=full.damping_ratios,
-        shapes=full.shapes[idx],
-        coordinates=full.coordinates[idx],
-        longitudinal=None if full.longitudinal is None else full.longitudinal[idx],
-        rotations=None if full.rotations is None else full.rotations[idx],
-        mode_types=full.mode_types,
-        name=f"{full.name} (every {step}th point)",
-        metadata=dict(full.metadata),
+    return full.select_points(
+        sorted(set(range(0, full.n_pts, step)) | {MID, QUARTER, full.n_pts - 1})
     )
 
 
@@ -60,17 +48,3 @@ def wind(modal: ModalModel, U: float, order=3) -> WindSimulator:
     """AR generators of the Qingzhou field at the model's points, Δt = 0.1 s."""
     field = WindField.qingzhou(U).with_points(modal.coordinates)
     return WindSimulator.from_field(field, 0.1, order=order)
-
-
-def scaled(sim: WindSimulator, factor: float) -> WindSimulator:
-    """The same AR generators with the turbulence scaled by ``factor`` (same noise, u → εu)."""
-    gens = {
-        c: dataclasses.replace(
-            g,
-            R_N=np.asarray(g.R_N) * factor**2,
-            L_N=np.asarray(g.L_N) * factor,
-            covariances=np.asarray(g.covariances) * factor**2,
-        )
-        for c, g in sim.generators.items()
-    }
-    return WindSimulator(generators=gens, mean_speed=sim.mean_speed, dt=sim.dt)

@@ -145,7 +145,7 @@ def test_given_sears_filter_when_nonlinear_quasi_steady_then_gusts_are_filtered(
     # relative remainder of order 1e-3 (see the unfiltered test above).
     modal = qz.small_model()
     sec = SectionAero.qingzhou()
-    wind = qz.scaled(qz.wind(modal, U_THESIS), 1e-3)
+    wind = qz.wind(modal, U_THESIS).scaled(1e-3)
     nl = build_self_excited("quasi_steady_nonlinear", modal, sec, U_THESIS, include_mean=False)
     kw = dict(burn_in=50, admittance="sears")
     lin = BuffetingSimulation(modal, sec, wind, U_THESIS, self_excited=nl.linearise(modal), **kw)
@@ -313,7 +313,7 @@ def test_given_small_turbulence_when_nonlinear_quasi_steady_then_linear_quasi_st
     remainder = {}
     for eps in (1e-2, 1e-3):
         sim = BuffetingSimulation(
-            modal, sec, qz.scaled(wind, eps), U_THESIS, self_excited=nl, burn_in=50
+            modal, sec, wind.scaled(eps), U_THESIS, self_excited=nl, burn_in=50
         )
         assert not sim.total
         r = sim.run(2, 250, batch=2, seed=3, psd_segment=0)

@@ -43,6 +43,20 @@ def test_tributary_lengths_sum_to_deck_length():
     assert trib.sum() == pytest.approx(60.0)
 
 
+def test_select_points_keeps_the_modes_and_the_deck_length():
+    m = _model()
+    sub = m.select_points([0, 3, 4, 8])
+    np.testing.assert_array_equal(sub.shapes, m.shapes[[0, 3, 4, 8]])
+    np.testing.assert_array_equal(sub.rotations, m.rotations[[0, 3, 4, 8]])
+    np.testing.assert_array_equal(sub.frequencies, m.frequencies)
+    np.testing.assert_array_equal(sub.generalised_masses, m.generalised_masses)
+    np.testing.assert_allclose(sub.tributary_lengths, tributary_lengths(sub.x))
+    assert sub.tributary_lengths.sum() == pytest.approx(m.tributary_lengths.sum())
+    for bad in ([3, 1], [2, 2], []):
+        with pytest.raises(ConfigurationError, match="points"):
+            m.select_points(bad)
+
+
 def test_modal_matrices_follow_generalised_masses():
     m = _model()
     w = 2 * np.pi * m.frequencies

@@ -170,3 +170,16 @@ def test_given_qingzhou_fields_when_fidelity_scan_then_orders_found_and_above_ai
         sel = wind.select_order(c, DT, p_max=128)
         assert sel.p_fidelity is not None and sel.p_fidelity > sel.p_aic
         assert sel.p_fidelity > 4
+
+
+def test_given_scaled_model_when_streamed_then_realisations_scale_exactly():
+    # Ψ unchanged, covariances × c², L_N × c: the same noise gives c times the same record,
+    # stationary start included (its factors come from the scaled covariances).
+    from torchbuffet.wind import WindField, WindSimulator
+
+    field = WindField.qingzhou(30.0, n_pts=5, deck_length=60.0)
+    sim = WindSimulator.from_field(field, 0.1, order=3)
+    u, w = sim.simulate(3, 40, seed=2)
+    u2, w2 = sim.scaled(0.01).simulate(3, 40, seed=2)
+    np.testing.assert_allclose(u2.numpy(), 0.01 * u.numpy(), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(w2.numpy(), 0.01 * w.numpy(), rtol=1e-12, atol=1e-15)

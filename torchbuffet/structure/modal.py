@@ -330,6 +330,28 @@ class ModalModel:
             mode_types=tuple(self.mode_types[i] for i in idx),
         )
 
+    def select_points(self, points: Sequence[int] | np.ndarray | slice) -> ModalModel:
+        """Return the model at a subset of the load points (0-based indices, in deck order).
+
+        A bridge model in its own right: the modes are kept, and the tributary lengths are
+        recomputed from the kept x coordinates, so the deck length carried stays the same.
+        """
+        idx = np.arange(self.n_pts)[points]
+        if idx.size == 0 or np.any(np.diff(idx) <= 0):
+            raise ConfigurationError(
+                expected_given("points", "increasing, distinct load-point indices", idx)
+            )
+        return replace(
+            self,
+            shapes=self.shapes[idx],
+            coordinates=self.coordinates[idx],
+            tributary_lengths=None,
+            longitudinal=None if self.longitudinal is None else self.longitudinal[idx],
+            rotations=None if self.rotations is None else self.rotations[idx],
+            name=f"{self.name} ({idx.size} of {self.n_pts} points)",
+            metadata=dict(self.metadata),
+        )
+
     def summary(self) -> str:
         """A table of the modes: order, frequency, damping and type."""
         lines = [

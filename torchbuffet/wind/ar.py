@@ -57,7 +57,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -669,6 +669,21 @@ class ARModel:
             spectral_radius=rho,
             component=component,
             convention=convention,
+        )
+
+    def scaled(self, factor: float) -> ARModel:
+        """The same model with the process scaled by ``factor`` (u → factor · u, same noise).
+
+        Ψ_k are unchanged; every covariance (R_k, R_N, the regularisation) scales by factor²
+        and L_N by factor, so a seeded realisation is exactly ``factor`` times the original.
+        """
+        c = positive("factor [-]", factor)
+        return replace(
+            self,
+            R_N=_frozen(np.asarray(self.R_N) * c**2),
+            L_N=_frozen(np.asarray(self.L_N) * c),
+            covariances=_frozen(np.asarray(self.covariances) * c**2),
+            regularisation=self.regularisation * c**2,
         )
 
     # ---------------------------------------------------------------------------- spectra

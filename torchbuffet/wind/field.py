@@ -23,7 +23,7 @@ Thesis Chapters 3 and 4, Section 6.3; ERRATA 1, 2, 7, 15, 16.
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -722,6 +722,21 @@ class WindSimulator:
             )
         )
         return tuple(torch.cat(list(x)) for x in zip(*parts))
+
+    def scaled(self, factor: float) -> WindSimulator:
+        """The same generators with every turbulence component scaled by ``factor`` (same noise).
+
+        Realisation r becomes exactly ``factor`` times the original: e.g. for small-turbulence
+        limits of non-linear loads. Needs generators with a ``scaled`` method (the AR models).
+        """
+        gens = {}
+        for c, g in self.generators.items():
+            if not hasattr(g, "scaled"):
+                raise ConfigurationError(
+                    expected_given(f"generator {c!r}", "one with a scaled() method (ARModel)", g)
+                )
+            gens[c] = g.scaled(factor)
+        return replace(self, generators=gens)
 
     def summary(self) -> str:
         """The generators and, when selected, their order selections."""
