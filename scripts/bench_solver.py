@@ -50,8 +50,6 @@ import dataclasses
 import json
 import os
 import pickle
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -59,7 +57,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from torchbuffet._benchmarking import best_time, peak_rss_mb
+from torchbuffet._benchmarking import best_time, peak_rss_mb, run_worker
 from torchbuffet.aero.buffeting import modal_buffeting_matrices
 from torchbuffet.aero.flutter_derivatives import qingzhou_flutter_derivatives
 from torchbuffet.aero.rational import fit_rational
@@ -297,19 +295,9 @@ def _worker(spec: dict) -> dict:
 
 
 def _run_worker(spec: dict) -> dict:
-    env = dict(os.environ)
     # numpy's OpenBLAS gets the thread budget of torch (it is read when numpy loads)
-    env["OPENBLAS_NUM_THREADS"] = str(spec.get("threads") or torch.get_num_threads())
-    root = str(Path(__file__).resolve().parents[1])
-    env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    done = subprocess.run(
-        [sys.executable, str(Path(__file__).resolve()), "--worker", json.dumps(spec)],
-        env=env,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    threads = str(spec.get("threads") or torch.get_num_threads())
+    return run_worker(__file__, json.dumps(spec), {"OPENBLAS_NUM_THREADS": threads})
 
 
 # --------------------------------------------------------------------------- main

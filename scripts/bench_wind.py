@@ -37,15 +37,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from torchbuffet._benchmarking import best_time, peak_rss_mb
+from torchbuffet._benchmarking import best_time, peak_rss_mb, run_worker
 from torchbuffet.wind import ARModel, SRMGenerator, WindField, WindSimulator
 
 DT = 0.1
@@ -135,17 +133,7 @@ def _worker(orders: dict, batches: list[int], n_t: int, chunk: int) -> dict:
 
 def _run_worker(orders: dict, batches: list[int], n_t: int, chunk: int) -> dict:
     spec = json.dumps({"orders": orders, "batches": batches, "n_t": n_t, "chunk": chunk})
-    env = dict(os.environ)
-    root = str(Path(__file__).resolve().parents[1])
-    env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    done = subprocess.run(
-        [sys.executable, str(Path(__file__).resolve()), "--worker", spec],
-        env=env,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return run_worker(__file__, spec)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,12 +7,16 @@ memory of the process.
 
 from __future__ import annotations
 
+import json
+import os
 import resource
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["best_time", "peak_rss_mb"]
+__all__ = ["best_time", "peak_rss_mb", "pin_blas_threads", "run_worker"]
 
 
 def best_time(fn: Callable[[], object], repeats: int) -> float:
@@ -49,8 +53,6 @@ def pin_blas_threads(argv: list[str], default: int = 1) -> int:
     300 x 300 RFA state matrices) become ~10x slower; one BLAS thread per process is the robust
     default there. An explicit ``--threads`` wins over the environment. Returns the count.
     """
-    import os
-
     threads, explicit = default, False
     for i, a in enumerate(argv):
         if a == "--threads" and i + 1 < len(argv):
@@ -63,3 +65,24 @@ def pin_blas_threads(argv: list[str], default: int = 1) -> int:
         else:
             os.environ.setdefault(var, str(threads))
     return threads
+
+
+def run_worker(script: str | Path, spec: str, env: dict[str, str] | None = None) -> dict:
+    """Run ``python script --worker spec`` in a fresh process; return its last stdout line as JSON.
+
+    A fresh process measures a configuration's own peak memory (VmHWM) and no warm caches. The
+    repository root (the script's parent folder's parent) is put on PYTHONPATH, so the worker
+    imports the same torchbuffet as its caller; ``env`` adds or overrides variables.
+    """
+    script = Path(script).resolve()
+    full = dict(os.environ, **(env or {}))
+    root = str(script.parents[1])
+    full["PYTHONPATH"] = os.pathsep.join([root, full.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    done = subprocess.run(
+        [sys.executable, str(script), "--worker", spec],
+        env=full,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(done.stdout.strip().splitlines()[-1])
