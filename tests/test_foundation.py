@@ -54,3 +54,19 @@ def test_instability_error_carries_speed_and_time():
 
 def test_expected_given_accepts_numpy_scalar_types():
     assert "int32" in expected_given("dtype", "a floating dtype", np.int32)
+
+
+def test_registry_build_turns_unknown_options_into_configuration_errors():
+    reg = Registry("test model")
+
+    @reg.register("area")
+    def area(a, b=1.0):
+        if a < 0:
+            raise TypeError("negative side")  # an error of the callable itself
+        return a * b
+
+    assert reg.build("area", 2.0, b=3.0) == 6.0
+    with pytest.raises(ConfigurationError, match=r"test model 'area'.*colour"):
+        reg.build("area", 2.0, colour="red")
+    with pytest.raises(TypeError, match="negative side"):
+        reg.build("area", -1.0)

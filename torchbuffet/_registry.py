@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping
 from typing import Any, TypeVar
 
-from .errors import UnknownNameError
+from .errors import ConfigurationError, UnknownNameError
 
 T = TypeVar("T", bound=Callable[..., Any])
 
@@ -51,6 +51,21 @@ class Registry(Mapping[str, Callable[..., Any]]):
         if callable(spec):
             return spec
         raise UnknownNameError(self.kind, spec, self._items)
+
+    def build(self, spec: str | Callable[..., Any], *args: Any, **options: Any) -> Any:
+        """Call the resolved ``spec`` with ``args`` and ``options``.
+
+        An option the callable does not take raises :class:`ConfigurationError` naming the
+        entry (a misspelt configuration key, not a programming error); other errors propagate.
+        """
+        fn = self.resolve(spec)
+        try:
+            return fn(*args, **options)
+        except TypeError as exc:
+            if "unexpected keyword" in str(exc):
+                name = spec if isinstance(spec, str) else getattr(spec, "__name__", repr(spec))
+                raise ConfigurationError(f"{self.kind} {name!r}: {exc}") from exc
+            raise
 
     def __getitem__(self, name: str) -> Callable[..., Any]:
         return self.resolve(name)

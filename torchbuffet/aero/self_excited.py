@@ -455,13 +455,7 @@ def build_self_excited(name: str | Callable, modal, section: SectionAero, U, **o
     -------
     LinearSelfExcited or QuasiSteadyNonlinear
     """
-    builder = SELF_EXCITED.resolve(name)
-    try:
-        return builder(modal, section, U, **options)
-    except TypeError as exc:
-        if "unexpected keyword" in str(exc):
-            raise ConfigurationError(f"self-excited model {name!r}: {exc}") from exc
-        raise
+    return SELF_EXCITED.build(name, modal, section, U, **options)
 
 
 # ====================================================================== frequency domain

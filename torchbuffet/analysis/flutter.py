@@ -1182,13 +1182,7 @@ def self_excited_operator(name: str | Callable, modal: Any, section: Any, U: flo
         An object with ``.transfer(omega)``; the ``LinearSelfExcited`` models also have a state
         matrix (exact eigenvalues).
     """
-    builder = SELF_EXCITED_MODELS.resolve(name)
-    try:
-        return builder(modal, section, U, **options)
-    except TypeError as exc:
-        if "unexpected keyword" in str(exc):
-            raise ConfigurationError(f"self-excited model {name!r}: {exc}") from exc
-        raise
+    return SELF_EXCITED_MODELS.build(name, modal, section, U, **options)
 
 
 def self_excited_factory(
