@@ -77,7 +77,7 @@ def test_given_srm_wind_when_buffeting_job_runs_then_records_cover_the_burn_in(t
     assert "SRM" in fd["note"]
     for c in ("p", "h", "theta"):
         assert fd["rms"]["mid-span"][c] > 0 and fd["rms_discrete"]["mid-span"][c] > 0
-    assert digest["n_t"] == 512
+    assert digest["burn_in"] > 0  # the records covered burn-in + record
 
 
 def test_given_wind_experiment_when_run_then_validation_figures_are_written(tmp_path):

@@ -264,9 +264,10 @@ def build(cfg: DictConfig) -> dict[str, Any]:
         # the length asked for): they must also cover the burn-in, known only now.
         needed = sim.burn_in + int(cfg.mc.n_t) + 1
         if any(g.n_fft < needed for g in wind.generators.values()):
+            t1 = time.perf_counter()
             field, wind = build_wind(cfg, modal, U, n_t=needed)
+            t_wind += time.perf_counter() - t1
             sim = simulation(wind)
-        t_wind = time.perf_counter() - t0 - t_modal
     return {
         "modal": modal,
         "section": section,
@@ -280,6 +281,11 @@ def build(cfg: DictConfig) -> dict[str, Any]:
 
 
 # ====================================================================== jobs
+def _wind_method(wind) -> str:
+    """ "ar" when every generator is an AR model (its own spectra S_AR exist), else "srm"."""
+    return "ar" if all(hasattr(g, "psi") for g in wind.generators.values()) else "srm"
+
+
 def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     """Frequency-domain RMS and PSDs at the stations, driven by the wind generators' spectra.
 
@@ -298,7 +304,7 @@ def _frequency_domain(objs: dict[str, Any], result) -> dict[str, Any]:
     sim = objs["simulation"]
     admittance = sim.admittance if sim.admittance is not None else "unity"
     f_n = 0.5 / wind.dt
-    srm = not all(hasattr(g, "psi") for g in wind.generators.values())
+    srm = _wind_method(wind) == "srm"
 
     def wind_load(adm):
         if srm:
@@ -427,9 +433,8 @@ def run_buffeting(cfg: DictConfig, out: Path) -> dict[str, Any]:
         "damping_ratios": modal.damping_ratios.tolist(),
         "types": list(modal.mode_types),
     }
-    gens = objs["wind"].generators
-    digest["wind_method"] = "ar" if all(hasattr(g, "psi") for g in gens.values()) else "srm"
-    digest["ar_orders"] = {c: getattr(g, "order", None) for c, g in gens.items()}
+    digest["wind_method"] = _wind_method(objs["wind"])
+    digest["ar_orders"] = {c: getattr(g, "order", None) for c, g in objs["wind"].generators.items()}
     digest["critical_speed"] = objs["critical_speed"]
     digest["build_seconds"] = objs["build_seconds"]
     (out / "results.json").write_text(json.dumps(digest, indent=2, default=float))
