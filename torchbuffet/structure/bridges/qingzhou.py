@@ -625,82 +625,52 @@ def derive_deck_section(
     zc = (2 * Ag * zg + As_tr * zs) / (2 * Ag + As_tr)
     yg = L.girder_y
 
-    rows = []
+    rows: list[dict] = []
+
+    def row(name, mass, I_m, *, A=0.0, Iy=0.0, Iz=0.0, J=0.0):
+        """One part of the section: [kg/m], [kg m²/m], [m²], [m⁴] (0 for mass-only parts)."""
+        rows.append(dict(name=name, mass=mass, A=A, Iy=Iy, Iz=Iz, J=J, I_m=I_m))
+
     m_g = 2 * Ag * rho_s
-    rows.append(
-        dict(
-            name="2 girders",
-            mass=m_g,
-            A=2 * Ag,
-            Iy=2 * (Ig0 + Ag * (zc - zg) ** 2),
-            Iz=2 * (Ag * yg**2 + Ig_lat),
-            J=2 * Jg,
-            I_m=2 * rho_s * (Ig0 + Ig_lat + Ag * (yg**2 + (zg - zc) ** 2)),
-        )
+    row(
+        "2 girders",
+        m_g,
+        2 * rho_s * (Ig0 + Ig_lat + Ag * (yg**2 + (zg - zc) ** 2)),
+        A=2 * Ag,
+        Iy=2 * (Ig0 + Ag * (zc - zg) ** 2),
+        Iz=2 * (Ag * yg**2 + Ig_lat),
+        J=2 * Jg,
     )
     z_st = L.girder_depth - 0.6
     m_st = L.stringer_area * rho_s
-    rows.append(
-        dict(
-            name="stringer",
-            mass=m_st,
-            A=L.stringer_area,
-            Iy=0.0,
-            Iz=0.0,
-            J=0.0,
-            I_m=m_st * (z_st - zc) ** 2,
-        )
-    )
+    row("stringer", m_st, m_st * (z_st - zc) ** 2, A=L.stringer_area)
     m_fb = L.floor_beam_area * 2 * yg * rho_s / L.floor_beam_spacing
     z_fb = L.girder_depth / 2
-    rows.append(
-        dict(
-            name="floor beams",
-            mass=m_fb,
-            A=0.0,
-            Iy=0.0,
-            Iz=0.0,
-            J=0.0,
-            I_m=m_fb * ((2 * yg) ** 2 / 12 + (z_fb - zc) ** 2),
-        )
-    )
+    row("floor beams", m_fb, m_fb * ((2 * yg) ** 2 / 12 + (z_fb - zc) ** 2))
     f2 = L.secondary_steel
-    rows.append(
-        dict(
-            name=f"secondary steel {100 * f2:.0f}%",
-            mass=f2 * (rows[0]["mass"] + rows[1]["mass"] + rows[2]["mass"]),
-            A=0.0,
-            Iy=0.0,
-            Iz=0.0,
-            J=0.0,
-            I_m=f2 * (rows[0]["I_m"] + rows[1]["I_m"] + rows[2]["I_m"]),
-        )
+    steel = rows[:3]
+    row(
+        f"secondary steel {100 * f2:.0f}%",
+        f2 * sum(r["mass"] for r in steel),
+        f2 * sum(r["I_m"] for r in steel),
     )
     m_s = t_s * b_s * rho_c
-    rows.append(
-        dict(
-            name="C60 slab",
-            mass=m_s,
-            A=As_tr,
-            Iy=(b_s * t_s**3 / 12 + b_s * t_s * (zs - zc) ** 2) / n_E,
-            Iz=t_s * b_s**3 / 12 / n_E,
-            J=b_s * t_s**3 / 3 / n_G,
-            I_m=m_s * ((b_s**2 + t_s**2) / 12 + (zs - zc) ** 2),
-        )
+    row(
+        "C60 slab",
+        m_s,
+        m_s * ((b_s**2 + t_s**2) / 12 + (zs - zc) ** 2),
+        A=As_tr,
+        Iy=(b_s * t_s**3 / 12 + b_s * t_s * (zs - zc) ** 2) / n_E,
+        Iz=t_s * b_s**3 / 12 / n_E,
+        J=b_s * t_s**3 / 3 / n_G,
     )
     m_ns = parameters.non_structural_mass
     fe_ = L.non_structural_edge_fraction
     z_ns = L.girder_depth + t_s + 0.05
-    rows.append(
-        dict(
-            name="non-structural",
-            mass=m_ns,
-            A=0.0,
-            Iy=0.0,
-            Iz=0.0,
-            J=0.0,
-            I_m=m_ns * (fe_ * L.edge_y**2 + (1 - fe_) * L.roadway_width**2 / 12 + (z_ns - zc) ** 2),
-        )
+    row(
+        "non-structural",
+        m_ns,
+        m_ns * (fe_ * L.edge_y**2 + (1 - fe_) * L.roadway_width**2 / 12 + (z_ns - zc) ** 2),
     )
     tot = {k: sum(r[k] for r in rows) for k in ("mass", "A", "Iy", "Iz", "J", "I_m")}
     # Ip = 0 drops the Wagner term N·Ip/(A L) from the spine's geometric stiffness. With
